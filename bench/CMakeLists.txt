@@ -1,0 +1,12 @@
+# bench/ - figures, never tests (ref: shared/style.md "Benchmarks are separate from tests"): nothing here
+# is registered with CTest and nothing asserts a timing.
+#
+#   cmake --preset native-release && cmake --build build --target bench_eval && build/bin/bench_eval
+#
+# Built with the project's default flags for the build type (Release: -O3, asserts kept on, no -march)
+# so the figures are those users get; the binary lands in build/bin with the rest.
+add_executable(bench_eval bench_eval.cpp)
+target_link_libraries(bench_eval PRIVATE aff_engine)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(bench_eval PRIVATE -Wall -Wextra)
+endif()

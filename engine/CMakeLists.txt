@@ -1,0 +1,24 @@
+# aff_engine: the portable core. Standard library + header-only nlohmann-json and stb only; builds
+# with g++ 12 and em++ 3.1.6. No exceptions cross its API.
+add_library(aff_engine STATIC
+  src/status.cpp
+  src/geometry.cpp
+  src/mask.cpp
+  src/rle.cpp
+  src/metrics.cpp
+  src/heatmap.cpp
+  src/image.cpp
+  src/json_util.cpp
+  src/dataset.cpp
+  src/eval.cpp
+  src/stb_impl.cpp
+)
+target_include_directories(aff_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(aff_engine SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
+target_compile_features(aff_engine PUBLIC cxx_std_20)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(aff_engine PRIVATE -Wall -Wextra -Wpedantic)
+endif()
+if(EMSCRIPTEN)
+  target_compile_options(aff_engine PUBLIC -msimd128)
+endif()

@@ -1,0 +1,29 @@
+// image.h - decoding and encoding the image files masks travel in (PNG, and anything stb_image reads).
+//
+// Pure functions on bytes in memory (the engine never opens files). Masks decode to 0/1 with any
+// non-zero grey level as foreground (multi-channel files are converted to grey first, alpha ignored);
+// heat maps keep their 0..255 grey levels (16-bit files are scaled to 0..255).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "aff/heatmap.h"
+#include "aff/mask.h"
+#include "aff/status.h"
+
+namespace aff {
+
+// Width and height of an encoded image without decoding its pixels.
+result<extent> image_probe(const uint8_t* bytes, size_t size);
+
+result<mask> image_decode_mask(const uint8_t* bytes, size_t size);
+result<heatmap> image_decode_heatmap(const uint8_t* bytes, size_t size);
+
+// 8-bit grey PNG, foreground 255.
+std::vector<uint8_t> png_encode_mask(mask_view m);
+// 8-bit RGB (3 bytes/pixel, row-major) PNG.
+std::vector<uint8_t> png_encode_rgb(const uint8_t* rgb, int width, int height);
+
+}  // namespace aff

@@ -1,0 +1,12 @@
+// commands.h - the CLI's subcommands. Each registers its options on a CLI11 app and runs from the
+// parsed options; a command returns the process exit code (0 ok, 1 bad input, 2 usage).
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace aff::cli {
+
+void eval_register(CLI::App& app, int& exit_code);
+void mask_register(CLI::App& app, int& exit_code);
+
+}  // namespace aff::cli

@@ -1,0 +1,10 @@
+# Tests: one executable per module, registered with CTest and labelled (unit, golden, integration,
+# browser). The engine tests build everywhere and run natively and, under Emscripten, through node
+# (CMAKE_CROSSCOMPILING_EMULATOR, set by the wasm preset).
+add_subdirectory(engine)
+if(NOT EMSCRIPTEN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/native/CMakeLists.txt)
+  add_subdirectory(native)
+endif()
+if(NOT EMSCRIPTEN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/CMakeLists.txt)
+  add_subdirectory(web)
+endif()

@@ -1,0 +1,23 @@
+# Engine unit tests: one executable per engine module, all linking aff_engine only. The same sources
+# run natively and as wasm under node; no test touches the filesystem.
+set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset)
+
+foreach(name IN LISTS AFF_ENGINE_TESTS)
+  set(target engine_${name}_test)
+  add_executable(${target} test_${name}.cpp)
+  target_link_libraries(${target} PRIVATE aff_engine)
+  target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/..)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra)
+  endif()
+  if(EMSCRIPTEN)
+    # One self-contained .js per test, compiled synchronously, that exits with the test's status
+    # (node 20 rejects the default async fetch of a separate .wasm).
+    target_link_options(${target} PRIVATE -sNODERAWFS=1 -sSINGLE_FILE=1 -sWASM_ASYNC_COMPILATION=0
+                        -sALLOW_MEMORY_GROWTH=1 -sEXIT_RUNTIME=1)
+    set_target_properties(${target} PROPERTIES SUFFIX ".js")
+  endif()
+  # COMMAND names the target, so CTest prefixes CMAKE_CROSSCOMPILING_EMULATOR (node) under wasm.
+  add_test(NAME engine.${name} COMMAND ${target})
+  set_tests_properties(engine.${name} PROPERTIES LABELS unit)
+endforeach()

@@ -1,0 +1,10 @@
+# CLI integration tests: the real `affordance` binary on real files, checked against an
+# independent numpy reference (coco_ref.py). Needs Debian's /usr/bin/python3 with python3-numpy.
+find_program(AFF_DEBIAN_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME cli_integration
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.py $<TARGET_FILE_DIR:affordance>)
+  set_tests_properties(cli_integration PROPERTIES LABELS integration)
+else()
+  message(WARNING "/usr/bin/python3 not found: the CLI integration tests are not registered (run tools/setup.sh)")
+endif()

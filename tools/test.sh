@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Installs what is missing, builds native and wasm, and runs every test:
+# the engine's unit tests natively and as wasm under node, the CLI integration tests, and the
+# native-vs-wasm comparison. Prints a closing "N passed, N failed" line.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+start=$(date +%s)
+tools/setup.sh
+. tools/env.sh
+tools/build.sh all
+
+failed=0
+passed_total=0; failed_total=0
+run_ctest() {  # run_ctest NAME DIR
+  echo "== $1 tests (ctest)"
+  local log="$2/ctest.log"
+  set +e
+  ctest --test-dir "$2" --output-on-failure -j"$(nproc)" 2>&1 | tee "$log"
+  local rc=${PIPESTATUS[0]}
+  set -e
+  [ "$rc" = 0 ] || failed=1
+  local line f t
+  line=$(grep -E 'tests passed, [0-9]+ tests failed out of [0-9]+' "$log" | tail -1 || true)
+  if [ -z "$line" ]; then failed=1; echo "no ctest summary for $1"; return; fi
+  f=$(echo "$line" | sed -E 's/.* ([0-9]+) tests failed out of ([0-9]+).*/\1/')
+  t=$(echo "$line" | sed -E 's/.* ([0-9]+) tests failed out of ([0-9]+).*/\2/')
+  passed_total=$((passed_total + t - f)); failed_total=$((failed_total + f))
+}
+run_ctest native build
+run_ctest wasm build/wasm
+
+echo "== done in $(( $(date +%s) - start )) s"
+echo "all: ${passed_total} passed, ${failed_total} failed"
+exit $failed

@@ -1,0 +1,15 @@
+# web/: the browser side. For now the engine's evaluation core as a wasm module for the page and for
+# node (web/engine_api.cpp, embind). The review studio (Dear ImGui, shared/) lands here later.
+add_executable(affordance_engine engine_api.cpp)
+target_link_libraries(affordance_engine PRIVATE aff_engine)
+target_include_directories(affordance_engine SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
+set_target_properties(affordance_engine PROPERTIES SUFFIX ".js")
+target_link_options(affordance_engine PRIVATE
+  --bind
+  -sMODULARIZE=1
+  -sEXPORT_NAME=createAffordanceEngine
+  -sALLOW_MEMORY_GROWTH=1
+  -sSINGLE_FILE=1
+  -sWASM_ASYNC_COMPILATION=1
+  -sENVIRONMENT=web,node
+)
