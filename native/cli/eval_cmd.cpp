@@ -223,6 +223,7 @@ int run_eval(const eval_options& o) {
         if (std::isfinite(nss)) std::fprintf(table, "  %-9s %8.4f\n", "NSS", nss);
         else std::fprintf(table, "  %-9s %8s (%lld constant predictions; finite mean %.4f)\n", "NSS", "nan", (long long)nss_nan, nss_finite);
     }
+    std::fflush(table);
     if (!missing.empty()) {
         std::fprintf(stderr, "note: %zu sample(s) have no prediction and count as IoU 0:", missing.size());
         for (size_t i = 0; i < missing.size() && int(i) < o.list_missing; ++i) std::fprintf(stderr, " %s", missing[i].c_str());

@@ -17,6 +17,66 @@
 
 namespace {
 
+// ---- a minimal PNG writer for grey images of 8 or 16 bits (stb_image_write has no 16-bit output):
+// zlib "stored" blocks, CRC-32 and Adler-32 written out by hand (PNG spec, RFC 1950/1951).
+uint32_t crc32(const uint8_t* p, size_t n, uint32_t crc = 0xffffffffu) {
+    for (size_t i = 0; i < n; ++i) {
+        crc ^= p[i];
+        for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+    }
+    return crc;
+}
+
+void put32(std::vector<uint8_t>& v, uint32_t x) {
+    for (int s = 24; s >= 0; s -= 8) v.push_back(uint8_t(x >> s));
+}
+
+void chunk(std::vector<uint8_t>& png, const char* type, const std::vector<uint8_t>& data) {
+    put32(png, uint32_t(data.size()));
+    std::vector<uint8_t> body(type, type + 4);
+    body.insert(body.end(), data.begin(), data.end());
+    png.insert(png.end(), body.begin(), body.end());
+    put32(png, crc32(body.data(), body.size()) ^ 0xffffffffu);
+}
+
+// Grey PNG, `bits` 8 or 16, samples row-major (16-bit samples written big-endian).
+std::vector<uint8_t> grey_png(int w, int h, int bits, const std::vector<uint16_t>& samples) {
+    std::vector<uint8_t> png = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    std::vector<uint8_t> ihdr;
+    put32(ihdr, uint32_t(w));
+    put32(ihdr, uint32_t(h));
+    ihdr.push_back(uint8_t(bits));
+    ihdr.push_back(0);  // colour type 0: grey
+    ihdr.push_back(0);  // deflate
+    ihdr.push_back(0);  // filter method 0
+    ihdr.push_back(0);  // no interlace
+    chunk(png, "IHDR", ihdr);
+    std::vector<uint8_t> raw;
+    for (int y = 0; y < h; ++y) {
+        raw.push_back(0);  // filter type None
+        for (int x = 0; x < w; ++x) {
+            const uint16_t v = samples[size_t(y) * size_t(w) + size_t(x)];
+            if (bits == 16) raw.push_back(uint8_t(v >> 8));
+            raw.push_back(uint8_t(v & 0xff));
+        }
+    }
+    std::vector<uint8_t> z = {0x78, 0x01, 0x01};  // zlib header; one final stored block
+    z.push_back(uint8_t(raw.size() & 0xff));
+    z.push_back(uint8_t(raw.size() >> 8));
+    z.push_back(uint8_t(~raw.size() & 0xff));
+    z.push_back(uint8_t((~raw.size() >> 8) & 0xff));
+    z.insert(z.end(), raw.begin(), raw.end());
+    uint32_t a = 1, b = 0;
+    for (uint8_t c : raw) {
+        a = (a + c) % 65521u;
+        b = (b + a) % 65521u;
+    }
+    put32(z, (b << 16) | a);
+    chunk(png, "IDAT", z);
+    chunk(png, "IEND", {});
+    return png;
+}
+
 const char* good_sample =
     R"({"id": "s1", "image": "images/knife.jpg", "width": 4, "height": 3,)"
     R"( "instruction": "Where would you hold this knife?", "object": "knife", "part": "handle",)"
@@ -226,10 +286,14 @@ TEST(dataset_malformed_json) {
         CHECK_EQ(p.error().code, aff::errc::parse_error);
         CHECK(p.error().column >= 0);
     }
-    // The column points at (or just past) the offending byte: the '}' at offset 21 here.
+    // The column is the 0-based byte offset of the offending byte: the '}' at offset 21 here
+    // ({"id": "a", "image": } has '{' at 0 and ':' at 19); a truncated line fails at its end.
     auto s = aff::sample_parse(R"({"id": "a", "image": })");
     REQUIRE(!s);
-    CHECK(s.error().column >= 19 && s.error().column <= 22);
+    CHECK_EQ(s.error().column, int64_t(21));
+    auto t = aff::prediction_parse(R"({"id": "a")");
+    REQUIRE(!t);
+    CHECK_EQ(t.error().column, int64_t(10));
     // Not an object at all.
     auto arr = aff::sample_parse("[1, 2]");
     REQUIRE(!arr);
@@ -421,6 +485,46 @@ TEST(image_png_rgb_grey_levels) {
     CHECK(m->view().at(0, 1));
     CHECK(!m->view().at(1, 1));
     CHECK(m->view().at(2, 1));
+}
+
+TEST(image_grey_levels_8_bit) {
+    // Any non-zero grey level is foreground, even 1; heat maps keep the levels.
+    const std::vector<uint8_t> png = grey_png(4, 1, 8, {0, 1, 128, 255});
+    auto ext = aff::image_probe(png.data(), png.size());
+    REQUIRE(ext);
+    CHECK(ext.value() == (aff::extent{4, 1}));
+    auto m = aff::image_decode_mask(png.data(), png.size());
+    REQUIRE(m);
+    CHECK_EQ(int(m->view().row(0)[0]), 0);
+    CHECK_EQ(int(m->view().row(0)[1]), 1);
+    CHECK_EQ(int(m->view().row(0)[2]), 1);
+    CHECK_EQ(int(m->view().row(0)[3]), 1);
+    auto h = aff::image_decode_heatmap(png.data(), png.size());
+    REQUIRE(h);
+    CHECK_EQ(h->at(1, 0), 1.0);
+    CHECK_EQ(h->at(2, 0), 128.0);
+    CHECK_EQ(h->at(3, 0), 255.0);
+}
+
+TEST(image_grey_levels_16_bit) {
+    // 16-bit label PNGs (foreground stored as 1, or as an instance id) are common. image.h: masks
+    // take any non-zero grey level as foreground; heat maps scale 16-bit to 0..255 (v * 255 / 65535).
+    const std::vector<uint8_t> png = grey_png(4, 1, 16, {0, 1, 300, 65535});
+    auto ext = aff::image_probe(png.data(), png.size());
+    REQUIRE(ext);
+    CHECK(ext.value() == (aff::extent{4, 1}));
+    auto h = aff::image_decode_heatmap(png.data(), png.size());
+    REQUIRE(h);
+    CHECK_NEAR(h->at(0, 0), 0.0, 1e-9);
+    CHECK_NEAR(h->at(1, 0), 255.0 / 65535.0, 1e-9);
+    CHECK_NEAR(h->at(2, 0), 300.0 * 255.0 / 65535.0, 1e-9);
+    CHECK_NEAR(h->at(3, 0), 255.0, 1e-9);
+    auto m = aff::image_decode_mask(png.data(), png.size());
+    REQUIRE(m);
+    CHECK_EQ(int(m->view().row(0)[0]), 0);
+    CHECK_EQ(int(m->view().row(0)[1]), 1);  // grey level 1 of 65535 is still foreground
+    CHECK_EQ(int(m->view().row(0)[2]), 1);
+    CHECK_EQ(int(m->view().row(0)[3]), 1);
 }
 
 TEST(image_corrupt_bytes) {

@@ -8,3 +8,10 @@ if(AFF_DEBIAN_PYTHON)
 else()
   message(WARNING "/usr/bin/python3 not found: the CLI integration tests are not registered (run tools/setup.sh)")
 endif()
+
+if(TARGET gen_sample)
+  add_test(NAME sample_is_generated
+           COMMAND ${CMAKE_COMMAND} -DGEN=$<TARGET_FILE:gen_sample> -DSAMPLE=${CMAKE_SOURCE_DIR}/assets/sample
+                   -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sample_check -P ${CMAKE_CURRENT_SOURCE_DIR}/check_sample.cmake)
+  set_tests_properties(sample_is_generated PROPERTIES LABELS golden)
+endif()
