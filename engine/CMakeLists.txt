@@ -11,6 +11,9 @@ add_library(aff_engine STATIC
   src/json_util.cpp
   src/dataset.cpp
   src/eval.cpp
+  src/grpo.cpp
+  src/reward.cpp
+  src/assignment.cpp
   src/stb_impl.cpp
 )
 target_include_directories(aff_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

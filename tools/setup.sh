@@ -17,6 +17,9 @@ done
 pkgs=(g++ cmake ninja-build pkg-config nlohmann-json3-dev libstb-dev libcli11-dev)
 # Benchmark baseline (numpy) and test helpers (Debian's python3 for generators and the baseline).
 pkgs+=(python3 python3-numpy)
+# The reward: the Python module (pybind11), WordNet data for the default profile's similarity,
+# gensim to check our word2vec cosine against, clang for the libFuzzer target.
+pkgs+=(pybind11-dev python3-dev wordnet-base python3-gensim clang)
 if [ "$want_wasm" = 1 ]; then
   # WebAssembly build and its test runner.
   pkgs+=(emscripten nodejs)

@@ -29,6 +29,17 @@ result<extent> image_probe(const uint8_t* bytes, size_t size) {
 
 result<mask> image_decode_mask(const uint8_t* bytes, size_t size) {
     int w = 0, h = 0, c = 0;
+    if (stbi_is_16_bit_from_memory(bytes, int(size))) {
+        // 16-bit label images often store foreground as 1 or an instance id: an 8-bit conversion
+        // would round those to 0, so test the 16-bit values themselves.
+        stbi_us* px16 = stbi_load_16_from_memory(bytes, int(size), &w, &h, &c, 1);
+        if (!px16) return decode_error();
+        mask m(w, h);
+        const size_t n = size_t(w) * size_t(h);
+        for (size_t i = 0; i < n; ++i) m.data()[i] = px16[i] ? 1 : 0;
+        stbi_image_free(px16);
+        return m;
+    }
     stbi_uc* px = stbi_load_from_memory(bytes, int(size), &w, &h, &c, 1);
     if (!px) return decode_error();
     mask m(w, h);

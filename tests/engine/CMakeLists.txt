@@ -1,6 +1,6 @@
 # Engine unit tests: one executable per engine module, all linking aff_engine only. The same sources
 # run natively and as wasm under node; no test touches the filesystem.
-set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset)
+set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)

@@ -165,6 +165,32 @@ TEST(dataset_sample_minimal) {
     CHECK(r->extra_json.empty());
 }
 
+TEST(dataset_sample_rules_from_formats_md) {
+    // docs/formats.md: an integer id is read as its decimal text; CRLF line ends are accepted;
+    // width/height are positive integers; every mask must have the sample's size.
+    auto a = aff::sample_parse(R"({"id": 42, "image": "a.png", "width": 4, "height": 3})");
+    REQUIRE(a);
+    CHECK_EQ(a->id, std::string("42"));
+    auto p = aff::prediction_parse(R"({"id": 7, "masks": []})");
+    REQUIRE(p);
+    CHECK_EQ(p->id, std::string("7"));
+    auto crlf = aff::sample_parse(std::string(R"({"id": "c", "image": "a.png", "width": 4, "height": 3})") + "\r");
+    REQUIRE(crlf);
+    CHECK_EQ(crlf->id, std::string("c"));
+    auto zero = aff::sample_parse(R"({"id": "z", "image": "a.png", "width": 0, "height": 3})");
+    REQUIRE(!zero);
+    CHECK_EQ(zero.error().field, std::string("width"));
+    auto neg = aff::sample_parse(R"({"id": "z", "image": "a.png", "width": 4, "height": -3})");
+    REQUIRE(!neg);
+    CHECK_EQ(neg.error().field, std::string("height"));
+    // A valid 4 x 3 RLE (size [H, W] = [4, 3]) on a sample of width 4, height 3 ([H, W] = [3, 4]).
+    auto size = aff::sample_parse(
+        R"({"id": "s", "image": "a.png", "width": 4, "height": 3, "gt": {"masks": [{"size": [4, 3], "counts": "32103"}]}})");
+    REQUIRE(!size);
+    CHECK_EQ(size.error().code, aff::errc::size_mismatch);
+    CHECK(starts_with(size.error().field, "gt.masks[0]"));
+}
+
 TEST(dataset_sample_roundtrip) {
     auto r = aff::sample_parse(good_sample);
     REQUIRE(r);

@@ -192,6 +192,10 @@ TEST(geometry_smart_resize_hand_computed) {
     auto a = aff::smart_resize({70, 98});
     REQUIRE(a);
     CHECK(a.value() == (aff::extent{56, 112}));
+    // 98 wide x 70 tall (the transpose): w 3.5 -> 4 -> 112; h 2.5 -> 2 -> 56 -> 112 x 56.
+    auto t = aff::smart_resize({98, 70});
+    REQUIRE(t);
+    CHECK(t.value() == (aff::extent{112, 56}));
     // 630 wide x 658 tall: 630 / 28 = 22.5 -> 22 (even) -> 616; 658 / 28 = 23.5 -> 24 (even) -> 672.
     auto b = aff::smart_resize({630, 658});
     REQUIRE(b);

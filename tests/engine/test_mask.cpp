@@ -110,8 +110,15 @@ TEST(mask_point_peak_square_centre) {
     CHECK(p == (aff::point{4, 3}));
     REQUIRE(aff::mask_point(m.view(), p, aff::point_method::distance_peak));
     CHECK(p == (aff::point{4, 3}));
+    // The same square stored as 255: any non-zero byte is foreground.
+    aff::mask m255 = rect_mask(10, 8, 2, 1, 6, 5);
+    for (int y = 1; y <= 5; ++y)
+        for (int x = 2; x <= 6; ++x) m255.span().set(x, y, 255);
+    REQUIRE(aff::mask_point(m255.view(), p));
+    CHECK(p == (aff::point{4, 3}));
     std::vector<double> d = aff::mask_distance_sq(m.view());
     REQUIRE(d.size() == size_t(80));
+    CHECK(aff::mask_distance_sq(m255.view()) == d);
     CHECK_EQ(d[3 * 10 + 4], 9.0);
     CHECK_EQ(d[3 * 10 + 3], 4.0);  // (3,3): column 1 is 2 away
     CHECK_EQ(d[1 * 10 + 2], 1.0);  // the corner (2,1)
@@ -191,6 +198,13 @@ TEST(mask_point_centroid) {
     a.span().set(1, 0, 1);
     a.span().set(3, 1, 1);
     REQUIRE(aff::mask_point(a.view(), p, aff::point_method::centroid));
+    CHECK(p == (aff::point{1, 0}));
+    // Any non-zero byte is foreground: the same pixels stored as 255 and 7 give the same point.
+    aff::mask a2(5, 3);
+    a2.span().set(0, 0, 255);
+    a2.span().set(1, 0, 7);
+    a2.span().set(3, 1, 128);
+    REQUIRE(aff::mask_point(a2.view(), p, aff::point_method::centroid));
     CHECK(p == (aff::point{1, 0}));
     // Half up: (0,0), (1,0) -> x 0.5 -> 1; (2,1), (2,2) -> y 1.5 -> 2.
     aff::mask b(3, 3);

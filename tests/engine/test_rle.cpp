@@ -323,6 +323,14 @@ TEST(rle_invalid_characters) {
         CHECK(!r);
         if (!r) CHECK_EQ(r.error().code, aff::errc::invalid_rle);
     }
+    // Characters just past the alphabet whose low bits would decode to counts that DO sum to H*W:
+    // 'p' (112 - 48 = 64 = 0x40) reads as 0 with no continuation, so "3p" would be 3 0 (sum 3);
+    // 'q' (65 = 0x41) reads as 1, so "2q" would be 2 1 (sum 3). Only the alphabet check rejects them.
+    for (const char* s : {"3p", "2q"}) {
+        auto r = aff::rle_from_string(s, 3, 1);
+        CHECK(!r);
+        if (!r) CHECK_EQ(r.error().code, aff::errc::invalid_rle);
+    }
     // An embedded NUL is a bad character too.
     const std::string with_nul("23\0" "1N", 5);
     auto r = aff::rle_from_string(with_nul, 7, 1);
@@ -338,6 +346,15 @@ TEST(rle_invalid_negative_counts) {
     auto r = aff::rle_from_string("231J", 3, 1);
     REQUIRE(!r);
     CHECK_EQ(r.error().code, aff::errc::invalid_rle);
+    // Negative counts whose running sums never pass H*W, so only the sign check can catch them:
+    // "1O3" is 1 -1 3 ('O' = 79: c = 31, sign bit set, x >> 5 == -1 -> -1), sum 3 = 3x1;
+    // "22O1" is 2 2 -1 3 (index 3: delta 1 + cnts[1] = 2 -> 3), sum 6 = 6x1.
+    auto d = aff::rle_from_string("1O3", 3, 1);
+    REQUIRE(!d);
+    CHECK_EQ(d.error().code, aff::errc::invalid_rle);
+    auto e = aff::rle_from_string("22O1", 6, 1);
+    REQUIRE(!e);
+    CHECK_EQ(e.error().code, aff::errc::invalid_rle);
     // "N" is the single count -2.
     auto n = aff::rle_from_string("N", 1, 1);
     REQUIRE(!n);

@@ -3,8 +3,9 @@
 // With p = P / (sum P + e), g = G / (sum G + e), e = 1e-12 (ref: affordance-r1.md section 7;
 // Cross-View-AG / LOCATE utils/evaluation.py):
 //   KLD = sum g * log(g / (p + e) + e);   SIM = sum min(p, g);
-//   NSS = sum(z(P) * F) / sum(F + 1e-12), z(P) = (P - mean) / (std + s), population std,
-//         F = [min-max-normalised G (denominator + 1e-12) > 0.1].
+//   NSS = sum(z(P / 255) * F) / sum(F + 1e-12), z(x) = (x - mean) / (std + s), population std,
+//         F = [min-max-normalised G / 255 (denominator + 1e-12) > 0.1] (both maps divided by 255
+//         first, as the references do).
 // Protocols (they give different numbers; name the one you cite):
 //  - r1: Affordance-R1's zero_shot.py. P is the binary predicted mask at full resolution, G the GT
 //        PNG in 0..255 at full resolution; s = 1e-12.

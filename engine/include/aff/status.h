@@ -44,7 +44,8 @@ struct error {
     std::string field;    // JSON path of the offending field, e.g. "gt.masks[1].counts"
 };
 
-// "file:line:col: field: message [code]" with absent parts left out.
+// "file:line:col: field 'x': message [code]" with absent parts left out; the column is printed
+// 1-based (editors' convention) and "line N" stands alone when there is no file.
 std::string error_string(const error& e);
 
 inline error make_error(errc code, std::string message, std::string field = {}) {

@@ -1,0 +1,16 @@
+# The Python module `affordance_reward` (pybind11 from Debian), built against Debian's /usr/bin/python3
+# into build/python/. Skipped with a note when pybind11 or the Python headers are missing.
+if(EXISTS /usr/bin/python3 AND NOT Python_EXECUTABLE)
+  set(Python_EXECUTABLE /usr/bin/python3)
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(Python COMPONENTS Interpreter Development.Module QUIET)
+find_package(pybind11 CONFIG QUIET)
+if(pybind11_FOUND AND Python_FOUND)
+  pybind11_add_module(affordance_reward affordance_reward.cpp)
+  target_link_libraries(affordance_reward PRIVATE aff_native)
+  set_target_properties(affordance_reward PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+  set(AFF_PYTHON_MODULE_DIR ${CMAKE_BINARY_DIR}/python PARENT_SCOPE)
+else()
+  message(STATUS "pybind11/python3-dev not found: the affordance_reward Python module is not built (run tools/setup.sh)")
+endif()
