@@ -698,6 +698,6 @@ int main(int argc, char** argv) {
         codec_line("rle_encode (row-major)", enc_rm, false);
         codec_line("rle_decode (row-major)", dec_rm, false);
     }
-    std::printf("\nchecksum %" PRIu64 "\n", sink);
+    std::printf("\nchecksum %" PRIu64 " (of all outputs; varies with the number of passes timed)\n", sink);
     return 0;
 }

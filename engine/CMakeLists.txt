@@ -11,10 +11,14 @@ add_library(aff_engine STATIC
   src/json_util.cpp
   src/dataset.cpp
   src/eval.cpp
+  src/json_lite.cpp
+  src/response.cpp
   src/grpo.cpp
   src/reward.cpp
   src/assignment.cpp
   src/stb_impl.cpp
+  src/word_vectors.cpp
+  src/wordnet.cpp
 )
 target_include_directories(aff_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(aff_engine SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})

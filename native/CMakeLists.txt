@@ -4,6 +4,7 @@ find_package(Threads REQUIRED)
 add_library(aff_native STATIC
   io/files.cpp
   io/dataset_io.cpp
+  io/vectors_io.cpp
   cli/eval_cmd.cpp
   cli/mask_cmd.cpp
 )

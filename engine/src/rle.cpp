@@ -94,30 +94,39 @@ rle rle_encode(mask_view m) {
         r.counts.push_back(0);
         return r;
     }
-    // Pass 1: count, per column, the rows y >= 1 whose value differs from the row above.
-    thread_local std::vector<uint32_t> offsets, ys;
-    offsets.assign(size_t(w) + 1, 0);
-    auto for_each_change = [&](auto&& fn) {
-        for (int y = 1; y < h; ++y) {
-            const uint8_t* cur = m.row(y);
-            const uint8_t* prev = m.row(y - 1);
-            int x = 0;
-            for (; x + 8 <= w; x += 8) {
-                if (load64(cur + x) == load64(prev + x)) continue;
-                for (int k = x; k < x + 8; ++k)
-                    if ((cur[k] != 0) != (prev[k] != 0)) fn(k, y);
-            }
-            for (; x < w; ++x)
-                if ((cur[x] != 0) != (prev[x] != 0)) fn(x, y);
+    // One pass over the rows: every (x, y >= 1) whose value differs from the pixel above, in row-major
+    // order; then a stable counting sort by column gives them in column-major order.
+    thread_local std::vector<uint32_t> offsets, ys, cx, cy;
+    cx.clear();
+    cy.clear();
+    for (int y = 1; y < h; ++y) {
+        const uint8_t* cur = m.row(y);
+        const uint8_t* prev = m.row(y - 1);
+        int x = 0;
+        for (; x + 32 <= w; x += 32) {
+            uint64_t d = (load64(cur + x) ^ load64(prev + x)) | (load64(cur + x + 8) ^ load64(prev + x + 8)) |
+                         (load64(cur + x + 16) ^ load64(prev + x + 16)) | (load64(cur + x + 24) ^ load64(prev + x + 24));
+            if (!d) continue;
+            for (int k = x; k < x + 32; ++k)
+                if ((cur[k] != 0) != (prev[k] != 0)) {
+                    cx.push_back(uint32_t(k));
+                    cy.push_back(uint32_t(y));
+                }
         }
-    };
-    for_each_change([&](int x, int) { ++offsets[size_t(x) + 1]; });
+        for (; x < w; ++x)
+            if ((cur[x] != 0) != (prev[x] != 0)) {
+                cx.push_back(uint32_t(x));
+                cy.push_back(uint32_t(y));
+            }
+    }
+    offsets.assign(size_t(w) + 1, 0);
+    for (uint32_t x : cx) ++offsets[size_t(x) + 1];
     for (int x = 0; x < w; ++x) offsets[size_t(x) + 1] += offsets[size_t(x)];
-    ys.resize(offsets[size_t(w)]);
+    ys.resize(cx.size());
     {
         thread_local std::vector<uint32_t> cursor;
         cursor.assign(offsets.begin(), offsets.end() - 1);
-        for_each_change([&](int x, int y) { ys[cursor[size_t(x)]++] = uint32_t(y); });
+        for (size_t k = 0; k < cx.size(); ++k) ys[cursor[cx[k]]++] = cy[k];
     }
     // Pass 2: boundaries in column-major order become counts.
     const uint8_t* top = m.row(0);
@@ -233,49 +242,48 @@ status rle_from_string_into(std::string_view str, int height, int width, rle& ou
         return make_error(errc::invalid_rle, "negative RLE size [" + std::to_string(height) + ", " +
                                                  std::to_string(width) + "]", "size");
     const int64_t n = int64_t(height) * int64_t(width);
+    // At most one count per character: size once, write through a pointer, trim at the end.
+    out.counts.resize(str.size() + 1);
+    uint32_t* cnt = out.counts.data();
+    size_t m = 0;
     int64_t sum = 0;
     const char* p = str.data();
     const char* end = p + str.size();
+    auto fail = [&](std::string msg) {
+        out.counts.clear();
+        return make_error(errc::invalid_rle, std::move(msg), "counts");
+    };
     while (p < end) {
         int64_t x = 0;
         int k = 0;
-        bool more = true;
+        int c = 0;
         const char* start = p;
-        while (more) {
-            if (p >= end)
-                return make_error(errc::invalid_rle, "counts string ends inside a number at byte " +
-                                                         std::to_string(start - str.data()), "counts");
-            int c = int(uint8_t(*p)) - 48;
+        do {
+            if (p >= end) return fail("counts string ends inside a number at byte " + std::to_string(start - str.data()));
+            c = int(uint8_t(*p)) - 48;
             if (c < 0 || c > 63)
-                return make_error(errc::invalid_rle, "character '" + std::string(1, *p) + "' at byte " +
-                                                         std::to_string(p - str.data()) +
-                                                         " is outside the COCO RLE alphabet (ASCII 48..111)",
-                                  "counts");
-            if (k >= 12)
-                return make_error(errc::invalid_rle, "count too long at byte " +
-                                                         std::to_string(start - str.data()), "counts");
+                return fail("character '" + std::string(1, *p) + "' at byte " + std::to_string(p - str.data()) +
+                            " is outside the COCO RLE alphabet (ASCII 48..111)");
+            if (k >= 12) return fail("count too long at byte " + std::to_string(start - str.data()));
             x |= int64_t(c & 0x1f) << (5 * k);
-            more = (c & 0x20) != 0;
             ++p;
             ++k;
-            if (!more && (c & 0x10)) x |= int64_t(-1) * (int64_t(1) << (5 * k));
-        }
-        const size_t m = out.counts.size();
-        if (m > 2) x += int64_t(out.counts[m - 2]);
+        } while (c & 0x20);
+        if (c & 0x10) x |= int64_t(-1) * (int64_t(1) << (5 * k));  // sign-extend the last group
+        if (m > 2) x += int64_t(cnt[m - 2]);
         if (x < 0 || x > n)
-            return make_error(errc::invalid_rle, "count " + std::to_string(x) + " (run " + std::to_string(m) +
-                                                     ") is outside 0.." + std::to_string(n), "counts");
+            return fail("count " + std::to_string(x) + " (run " + std::to_string(m) + ") is outside 0.." + std::to_string(n));
         sum += x;
         if (sum > n)
-            return make_error(errc::invalid_rle, "counts sum past H*W = " + std::to_string(n) + " at run " +
-                                                     std::to_string(m) + "; is size [H, W] right?", "counts");
-        out.counts.push_back(uint32_t(x));
+            return fail("counts sum past H*W = " + std::to_string(n) + " at run " + std::to_string(m) +
+                        "; is size [H, W] right?");
+        cnt[m++] = uint32_t(x);
     }
     if (sum != n)
-        return make_error(errc::invalid_rle, "counts sum to " + std::to_string(sum) + " but size [" +
-                                                 std::to_string(height) + ", " + std::to_string(width) +
-                                                 "] needs H*W = " + std::to_string(n), "counts");
-    if (out.counts.empty()) out.counts.push_back(0);
+        return fail("counts sum to " + std::to_string(sum) + " but size [" + std::to_string(height) + ", " +
+                    std::to_string(width) + "] needs H*W = " + std::to_string(n));
+    out.counts.resize(m == 0 ? 1 : m);
+    if (m == 0) out.counts[0] = 0;
     return ok();
 }
 

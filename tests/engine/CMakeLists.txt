@@ -1,6 +1,7 @@
 # Engine unit tests: one executable per engine module, all linking aff_engine only. The same sources
-# run natively and as wasm under node; no test touches the filesystem.
-set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo)
+# run natively and as wasm under node; no test touches the filesystem except engine.response, which
+# reads the real model outputs in tests/fixtures (-sNODERAWFS=1 under wasm).
+set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)
@@ -21,3 +22,7 @@ foreach(name IN LISTS AFF_ENGINE_TESTS)
   add_test(NAME engine.${name} COMMAND ${target})
   set_tests_properties(engine.${name} PROPERTIES LABELS unit)
 endforeach()
+
+# json_lite is private to the engine; its test includes engine/src/json_lite.h.
+target_include_directories(engine_json_lite_test PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
+target_compile_definitions(engine_response_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")

@@ -15,3 +15,13 @@ if(TARGET gen_sample)
                    -DOUT=${CMAKE_CURRENT_BINARY_DIR}/sample_check -P ${CMAKE_CURRENT_SOURCE_DIR}/check_sample.cmake)
   set_tests_properties(sample_is_generated PROPERTIES LABELS golden)
 endif()
+
+# word2vec readers against the real gensim (Debian's python3-gensim): test_vectors.py writes files with
+# gensim and compares gensim's similarities with what vectors_probe (the engine's) prints.
+add_executable(vectors_probe vectors_probe.cpp)
+target_link_libraries(vectors_probe PRIVATE aff_native)
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME vectors_gensim
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_vectors.py $<TARGET_FILE:vectors_probe>)
+  set_tests_properties(vectors_gensim PROPERTIES LABELS integration)
+endif()
