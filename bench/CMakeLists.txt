@@ -10,3 +10,10 @@ target_link_libraries(bench_eval PRIVATE aff_engine)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(bench_eval PRIVATE -Wall -Wextra)
 endif()
+
+# Loading a GoogleNews-sized word2vec binary (written to /tmp and deleted) and similarity calls.
+add_executable(bench_vectors bench_vectors.cpp)
+target_link_libraries(bench_vectors PRIVATE aff_native)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(bench_vectors PRIVATE -Wall -Wextra)
+endif()

@@ -7,6 +7,8 @@
 #include "aff/response.h"
 
 #include <cstring>
+#include <string>
+#include <utility>
 
 #include "json_lite.h"
 #include "pytext.h"

@@ -30,7 +30,7 @@ const char* reward_profile_name(reward_profile p) {
 result<reward_profile> reward_profile_from_name(std::string_view name) {
     if (name == "reference") return reward_profile::reference;
     if (name == "default") return reward_profile::default_profile;
-    if (name == "vision-reasoner" || name == "vision_reasoner") return reward_profile::vision_reasoner;
+    if (name == "vision-reasoner") return reward_profile::vision_reasoner;
     return make_error(errc::invalid_argument,
                       "unknown reward profile '" + std::string(name) + "': use reference, default or vision-reasoner");
 }

@@ -7,9 +7,16 @@
 // file is an error, anything after them is ignored), a repeated word keeps its first vector.
 #include "aff/word_vectors.h"
 
+#include <version>
+#if defined(__cpp_lib_to_chars) && __cpp_lib_to_chars >= 201611L
+#include <charconv>
+#define AFF_HAVE_FROM_CHARS_DOUBLE 1
+#endif
+
 #include <bit>
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -40,20 +47,39 @@ bool is_py_space(char c) {  // bytes.rstrip()/split() whitespace: ASCII space, \
 }
 
 // Python's float() of a token rounded to float32 the way numpy's float32(str) does (via float64).
-// Accepts what strtod accepts except hexadecimal; the whole token must be consumed.
+// Accepts decimal numbers, inf, infinity and nan (any case), with a sign; not hexadecimal. The whole
+// token must be consumed. std::from_chars where the library has it for double (libstdc++; locale-free),
+// else strtod (libc++ 13 under Emscripten, whose C locale is fixed): both round correctly.
 bool parse_value(const char* b, const char* e, float& out) {
     while (b < e && is_py_space(*b)) ++b;  // float() ignores surrounding whitespace (\t ...)
     while (e > b && is_py_space(e[-1])) --e;
     if (b == e) return false;
     for (const char* p = b; p < e; ++p)
         if (*p == 'x' || *p == 'X' || *p == 'p' || *p == 'P') return false;
+    double d = 0;
+#if defined(AFF_HAVE_FROM_CHARS_DOUBLE)
+    const char* p = b;
+    if (*p == '+') {
+        ++p;
+        if (p == e || *p == '-' || *p == '+') return false;
+    }
+    const std::from_chars_result fr = std::from_chars(p, e, d);
+    if (fr.ec == std::errc::result_out_of_range) {
+        // Overflow or underflow (from_chars leaves d alone): strtod gives +-inf or (+-)0 as float() does.
+        const std::string t(b, e);
+        d = std::strtod(t.c_str(), nullptr);
+    } else if (fr.ec != std::errc()) {
+        return false;
+    }
+    if (fr.ptr != e) return false;
+#else
     // The token is followed by a byte that stops strtod (whitespace or the NUL sentinel).
     char* end = nullptr;
-    errno = 0;
-    const double d = std::strtod(b, &end);
+    d = std::strtod(b, &end);
     if (end != e) return false;
+#endif
     // float32 rounding of a float64: out-of-range magnitudes become +-inf (numpy's cast), never UB.
-    constexpr double kFltOverflow = 3.4028235677973366e38;  // FLT_MAX + half an ulp: rounds to inf
+    constexpr double kFltOverflow = 0x1.ffffffp+127;  // FLT_MAX + half an ulp: rounds to inf
     if (std::isnan(d)) out = std::numeric_limits<float>::quiet_NaN();
     else if (d >= kFltOverflow) out = std::numeric_limits<float>::infinity();
     else if (d <= -kFltOverflow) out = -std::numeric_limits<float>::infinity();
@@ -75,6 +101,32 @@ bool parse_int(std::string_view t, int64_t& out) {
     }
     out = neg ? -v : v;
     return true;
+}
+
+// A snippet of file bytes fit for a message: at most `max` bytes, control bytes and bytes that are
+// not valid UTF-8 written as \xNN.
+std::string shown(std::string_view s, size_t max = 40) {
+    std::string out;
+    const bool cut = s.size() > max;
+    s = s.substr(0, max);
+    for (size_t i = 0; i < s.size();) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xe ? 3 : (c >> 3) == 0x1e ? 4 : 0;
+        bool ok = len > 0 && i + len <= s.size();
+        for (size_t k = 1; ok && k < len; ++k) ok = (static_cast<unsigned char>(s[i + k]) >> 6) == 0x2;
+        if (ok && len == 1 && (c < 0x20 || c == 0x7f)) ok = false;
+        if (!ok) {
+            char buf[8];
+            std::snprintf(buf, sizeof buf, "\\x%02x", c);
+            out += buf;
+            ++i;
+        } else {
+            out.append(s.data() + i, len);
+            i += len;
+        }
+    }
+    if (cut) out += "...";
+    return out;
 }
 
 std::string gib(uint64_t bytes) {
@@ -162,6 +214,14 @@ double inverse_norm(const float* v, int dim) {
 
 float cosine_gensim(const float* a, const float* b, int dim) {
     assert(dim >= 0);
+#if defined(__GNUC__) || defined(__clang__)
+    // Two rows of a multi-GB table are usually not cached: ask for all their cache lines at once, so
+    // that the misses overlap instead of costing one memory latency each (a no-op under wasm).
+    for (int i = 0; i < dim; i += 16) {
+        __builtin_prefetch(a + i);
+        __builtin_prefetch(b + i);
+    }
+#endif
     const double ia = inverse_norm(a, dim), ib = inverse_norm(b, dim);
     // Unit components: float32(double(x) * inv) (dscal in float64, then .astype(float32)). Products of
     // two float32 values are exact in float64; four partial sums in a fixed order, so the result is
@@ -269,11 +329,8 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
     int64_t count = 0, dim = 0;
     if (fields.size() != 2 || !parse_int(fields[0], count) || !parse_int(fields[1], dim) || count < 0 ||
         dim < 1 || dim > kMaxDim) {
-        std::string shown(header.substr(0, 80));
-        for (char& c : shown)
-            if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
         error e = make_error(errc::parse_error,
-                             "bad header \"" + shown +
+                             "bad header \"" + shown(header, 80) +
                                  "\": expected \"<count> <dim>\" (two integers, count >= 0, 1 <= dim <= 16777216): "
                                  "not a word2vec file, or a file without a header");
         e.line = 1;
@@ -412,7 +469,7 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
             }
             if (n != dim) {
                 error err = make_error(errc::parse_error,
-                                       entry_where(e) + " (word \"" + std::string(w.substr(0, 40)) + "\"): " +
+                                       entry_where(e) + " (word \"" + shown(w) + "\"): " +
                                            std::to_string(n) + " values, the header says " + std::to_string(dim) +
                                            ": a damaged line, or not a word2vec text file (if it is binary, "
                                            "say so)");
@@ -423,9 +480,10 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
                 const char* te = lb + bad_col;
                 while (te < le && *te != ' ') ++te;
                 error err = make_error(errc::parse_error,
-                                       entry_where(e) + " (word \"" + std::string(w.substr(0, 40)) +
-                                           "\"): value \"" + std::string(lb + bad_col, std::min<size_t>(size_t(te - (lb + bad_col)), 40)) +
-                                           "\" is not a number: a damaged line");
+                                       entry_where(e) + " (word \"" + shown(w) + "\"): value \"" +
+                                           shown(std::string_view(lb + bad_col, size_t(te - (lb + bad_col)))) +
+                                           "\" is not a number: a damaged line, or not a word2vec text file "
+                                           "(if it is binary, say so)");
                 err.line = e + 2;
                 err.column = int64_t(bad_col);
                 return err;

@@ -8,5 +8,6 @@ namespace aff::cli {
 
 void eval_register(CLI::App& app, int& exit_code);
 void mask_register(CLI::App& app, int& exit_code);
+void reward_register(CLI::App& app, int& exit_code);
 
 }  // namespace aff::cli

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
     int exit_code = 0;
     aff::cli::eval_register(app, exit_code);
     aff::cli::mask_register(app, exit_code);
+    aff::cli::reward_register(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

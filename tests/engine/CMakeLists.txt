@@ -1,7 +1,7 @@
 # Engine unit tests: one executable per engine module, all linking aff_engine only. The same sources
 # run natively and as wasm under node; no test touches the filesystem except engine.response, which
 # reads the real model outputs in tests/fixtures (-sNODERAWFS=1 under wasm).
-set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity)
+set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity reward)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)
@@ -26,3 +26,5 @@ endforeach()
 # json_lite is private to the engine; its test includes engine/src/json_lite.h.
 target_include_directories(engine_json_lite_test PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_compile_definitions(engine_response_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
+# engine.reward also reads the six real outputs in tests/fixtures/affordance-r1-outputs.
+target_compile_definitions(engine_reward_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")

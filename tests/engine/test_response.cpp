@@ -588,9 +588,15 @@ TEST(response_random_mixtures_up_to_1mb) {
                                                                                   : size_t(rng.range(0, 1 << 18));
         std::string s;
         while (s.size() < target) {
-            if (rng.chance(150)) s.push_back(char(rng.range(0, 255)));  // a raw byte
-            else if (rng.chance(50)) s.append(size_t(rng.range(1, 600)), rng.chance(500) ? '[' : '{');
-            else s += pieces[rng.range(0, n_pieces - 1)];
+            if (rng.chance(150)) {
+                s.push_back(char(rng.range(0, 255)));  // a raw byte
+            } else if (rng.chance(50)) {
+                // A run of brackets (two statements: the order of argument evaluation is unspecified).
+                const size_t run = size_t(rng.range(1, 600));
+                s.append(run, rng.chance(500) ? '[' : '{');
+            } else {
+                s += pieces[rng.range(0, n_pieces - 1)];
+            }
         }
         cases.push_back(std::move(s));
     }

@@ -201,6 +201,24 @@ TEST(text_reads_like_numpy_float32) {
     }
 }
 
+TEST(text_python_float_forms) {
+    // float("+1.5") = 1.5, float("1e400") = inf, float("-1e-400") = -0.0, float("-Infinity") = -inf,
+    // float(".5") = 0.5; "0x10" (hexadecimal) and "1.5.2" are not numbers.
+    auto r = load("1 5\nw +1.5 1e400 -1e-400 -Infinity .5\n", false);
+    REQUIRE(r.has_value());
+    const float* v = r.value()->vector("w");
+    REQUIRE(v != nullptr);
+    CHECK_EQ(v[0], 1.5f);
+    CHECK(std::isinf(v[1]) && v[1] > 0);
+    CHECK(v[2] == 0.0f && std::signbit(v[2]));
+    CHECK(std::isinf(v[3]) && v[3] < 0);
+    CHECK_EQ(v[4], 0.5f);
+    CHECK(!load("1 1\nw 0x10\n", false).has_value());
+    CHECK(!load("1 1\nw 1.5.2\n", false).has_value());
+    CHECK(!load("1 1\nw +-1\n", false).has_value());
+    CHECK(!load("1 1\nw nan(1)x\n", false).has_value());
+}
+
 TEST(text_trailing_space_crlf_and_no_final_newline) {
     // rstrip() removes trailing whitespace (spaces, "\r"); the last line may lack its '\n'.
     const std::string file = "2 2\r\na 1 2 \r\nb 0.5 0.25";
@@ -272,7 +290,9 @@ TEST(many_words_index) {
     // 5000 words through the open-addressing index (growth, probing), 1-d vectors = their number.
     std::string file = "5000 1\n";
     for (int i = 0; i < 5000; ++i) {
-        file += "w" + std::to_string(i) + " ";
+        file += 'w';
+        file += std::to_string(i);
+        file += ' ';
         put_float(file, float(i));
     }
     auto r = load(file, true, 4096);
@@ -281,7 +301,9 @@ TEST(many_words_index) {
     CHECK_EQ(wv.size(), size_t(5000));
     int bad = 0;
     for (int i = 0; i < 5000; ++i) {
-        const float* v = wv.vector("w" + std::to_string(i));
+        std::string w = "w";
+        w += std::to_string(i);
+        const float* v = wv.vector(w);
         if (!v || *v != float(i)) ++bad;
     }
     CHECK_EQ(bad, 0);
@@ -405,10 +427,12 @@ TEST(wordnet_toy_parses) {
     REQUIRE(wn != nullptr);
     CHECK_EQ(wn->synset_count(), size_t(4 + 8));
     CHECK_EQ(std::string(wn->name()), std::string("wordnet"));
-    REQUIRE(wn->sense_names("perch", 0).size() == 1);
-    CHECK_EQ(wn->sense_names("perch", 0)[0], std::string("perch.v.01"));
-    CHECK_EQ(wn->sense_names("roost", 0)[0], std::string("perch.v.01"));  // named by its first lemma
-    CHECK_EQ(wn->sense_names("paris", 1)[0], std::string("paris.n.01"));  // lower-cased
+    const std::vector<std::string> perch = wn->sense_names("perch", 0), roost = wn->sense_names("roost", 0),
+                                   paris = wn->sense_names("paris", 1);
+    REQUIRE(perch.size() == 1 && roost.size() == 1 && paris.size() == 1);
+    CHECK_EQ(perch[0], std::string("perch.v.01"));
+    CHECK_EQ(roost[0], std::string("perch.v.01"));  // a synset is named by its first lemma
+    CHECK_EQ(paris[0], std::string("paris.n.01"));  // lower-cased
     CHECK(wn->sense_names("perch", 1).empty());
 }
 
@@ -599,7 +623,7 @@ TEST(wordnet_real_apple_banana) {
     // 18 / (2 + 2 + 18) = 9/11.
     CHECK_EQ(wn->synset_similarity("apple.n.01", "banana.n.02").value_or(-1), 18.0 / 22.0);
     CHECK_EQ(wn->similarity("apple", "banana").value_or(-1), 18.0 / 22.0);  // NLTK: the best pair too
-    CHECK(!wn->similarity("holding", "hold").has_value());  // no morphology: "holding" is unknown
+    CHECK(!wn->similarity("held", "hold").has_value());  // no morphology: "held" is in neither index
     CHECK(!wn->contains("xyzzy"));
 }
 

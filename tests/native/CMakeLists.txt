@@ -25,3 +25,20 @@ if(AFF_DEBIAN_PYTHON)
            COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_vectors.py $<TARGET_FILE:vectors_probe>)
   set_tests_properties(vectors_gensim PROPERTIES LABELS integration)
 endif()
+
+# The reward: `affordance reward` on a JSONL of real and constructed responses, hand-expected terms and
+# numpy GRPO advantages (test_reward_cli.py); the affordance_reward Python module against the CLI's
+# numbers (test_python_module.py, given the module folder and the CLI's folder).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME reward_cli
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_reward_cli.py $<TARGET_FILE_DIR:affordance>)
+  set_tests_properties(reward_cli PROPERTIES LABELS integration)
+  if(TARGET affordance_reward)
+    add_test(NAME python_module
+             COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_python_module.py ${CMAKE_BINARY_DIR}/python
+                     $<TARGET_FILE_DIR:affordance>)
+    set_tests_properties(python_module PROPERTIES LABELS integration)
+  else()
+    message(STATUS "affordance_reward Python module not built: the python_module test is not registered")
+  endif()
+endif()

@@ -30,9 +30,9 @@ def case(fn):
         fn()
         results["passed"] += 1
         print(f"ok   {fn.__name__}")
-    except AssertionError as e:
+    except Exception as e:  # an assertion, or a crash of the case itself
         results["failed"] += 1
-        print(f"FAIL {fn.__name__}: {e}")
+        print(f"FAIL {fn.__name__}: {type(e).__name__}: {e}")
     return fn
 
 
@@ -64,7 +64,10 @@ def parse_dump(out):
     for line in lines[1:]:
         if "\t" not in line:
             continue
-        w, hexes = line.split("\t")
+        parts = line.split("\t")
+        if len(parts) != 2:  # a similarity line "a\tb\tvalue"
+            continue
+        w, hexes = parts
         bits = np.array([int(h, 16) for h in hexes.split()], dtype=np.uint32)
         rows[w] = bits.view(np.float32)
         order.append(w)

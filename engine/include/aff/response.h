@@ -67,6 +67,15 @@ struct answer_parse {
     error diagnostic;                // when !json_ok: what and where (column = byte offset in the text)
 };
 
+// Notes, in this order (X: think | rethink | answer; N: a count):
+//   per block: "no <X> block" | "missing </X>"; "N <X> blocks: the first is used"; "stray </X>" or
+//   "N stray </X>" (a closing tag that closes nothing: no open block of its kind since the last opening
+//   tag); then "blocks out of order: <X> before <Y>"; "text before <X>", "text between </X> and <Y>",
+//   "text after </X>" (or "... the unclosed <X> block"; whitespace is Python's \s); for the answer:
+//   "the answer is not valid JSON (byte N)", "the answer is an object, not a list" (a string, an
+//   integer...), "the answer list is empty", "N answer items are not an object".
+// The answer content is trimmed of whitespace as the reference's r'<answer>\s*(.*?)\s*</answer>' does
+// (Python's Unicode \s, wider than JSON whitespace) before it is parsed.
 struct response {
     text_block think, rethink, answer;
     answer_parse parsed;              // valid only when answer.state != none

@@ -11,7 +11,7 @@
 // simulate_root=True and use_min_depth=True; reproduced to the last bit, checked against NLTK 3.8 on
 // Debian's files):
 //  - Words: ASCII letters lower-cased, ' ' -> '_', looked up in index.verb and index.noun as they are
-//    (no morphological reduction: "holding" is not "hold"). A word found in neither is replaced by its
+//    (no morphological reduction: "held" is not "hold"). A word found in neither is replaced by its
 //    text before the first '_'; if that is not found either the word is unknown (similarity nullopt).
 //  - Part of speech: when both words have verb senses, only verb pairs count; else when both have noun
 //    senses, noun pairs; else the similarity is 0 (both known, nothing comparable).

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Fuzzes the response parser (engine/src/response.cpp) and the JSON parser under it (json_lite.cpp)
+# with libFuzzer + AddressSanitizer + UBSan, seeded with the real Affordance-R1 outputs.
+#
+#   tools/fuzz.sh            # 30 seconds
+#   tools/fuzz.sh 600        # 10 minutes
+#   tools/fuzz.sh 60 -jobs=2 # extra arguments go to libFuzzer
+#
+# Needs clang++ (clang 14) with libFuzzer (Debian: clang-14, libclang-rt-14-dev or the llvm-14 runtime).
+# Builds build/fuzz/fuzz_response; the growing corpus is build/fuzz/corpus and a crashing input is
+# written as build/fuzz/crash-*. Exits 0 when no crash or invariant violation was found.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+seconds="${1:-30}"
+shift || true
+
+CXX="${CXX_FUZZ:-clang++}"
+if ! command -v "$CXX" >/dev/null; then
+  echo "fuzz.sh: $CXX not found; install clang (tools/setup.sh does not) or set CXX_FUZZ" >&2
+  exit 2
+fi
+
+out=build/fuzz
+mkdir -p "$out/corpus"
+"$CXX" -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+  -Iengine/include -Iengine/src -Ibuild/third_party_include \
+  engine/src/response.cpp engine/src/json_lite.cpp tests/fuzz/fuzz_response.cpp \
+  -o "$out/fuzz_response"
+
+# Seeds: the six real outputs (copied, so libFuzzer's additions stay out of tests/fixtures).
+cp tests/fixtures/affordance-r1-outputs/*.txt "$out/corpus/"
+
+# Tokens that matter to the parsers.
+cat > "$out/response.dict" <<'DICT'
+"<think>"
+"</think>"
+"<rethink>"
+"</rethink>"
+"<answer>"
+"</answer>"
+"\"bbox_2d\": "
+"\"point_2d\": "
+"\"affordance\": "
+"NaN"
+"Infinity"
+"-Infinity"
+"true"
+"false"
+"null"
+"\\u"
+"\\ud800"
+"\\udc00"
+"1e400"
+"9223372036854775808"
+"\xc2\xa0"
+"\xe3\x80\x80"
+DICT
+
+ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}" \
+  "$out/fuzz_response" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
+  -dict="$out/response.dict" -artifact_prefix="$out/" -print_final_stats=1 "$@" "$out/corpus"
