@@ -17,3 +17,8 @@ target_link_libraries(bench_vectors PRIVATE aff_native)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   target_compile_options(bench_vectors PRIVATE -Wall -Wextra)
 endif()
+
+# Reward scoring rate per profile on real and varied responses.
+add_executable(bench_reward bench_reward.cpp)
+target_link_libraries(bench_reward PRIVATE aff_engine)
+target_compile_definitions(bench_reward PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")

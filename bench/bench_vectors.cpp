@@ -22,6 +22,8 @@
 #include <sys/stat.h>
 #include <sys/statvfs.h>
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -31,9 +33,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
-#include <fcntl.h>
 #include <string>
-#include <unistd.h>
 #include <unordered_set>
 #include <vector>
 
@@ -66,8 +66,8 @@ std::string word_of(uint64_t i) {
     const int kind = int(h % 10);
     const int len = 1 + int((h >> 8) % 9);
     for (int k = 0; k < len; ++k) w += char('a' + (r.next() % 26));
-    if (kind == 0) w[0] = char(w[0] - 'a' + 'A');                 // Capitalised
-    if (kind == 1 || kind == 2) {                                 // phrase "New_York"
+    if (kind == 0) w[0] = char(w[0] - 'a' + 'A');  // Capitalised
+    if (kind == 1 || kind == 2) {                  // phrase "New_York"
         w += '_';
         w += char('A' + (r.next() % 26));
         for (int k = 0; k < 4; ++k) w += char('a' + (r.next() % 26));
@@ -125,8 +125,10 @@ int main(int argc, char** argv) {
     const int dim = 300;
     for (int i = 1; i < argc; ++i) {
         const std::string a = argv[i];
-        if (a == "--dir" && i + 1 < argc) dir = argv[++i];
-        else if (a == "--words" && i + 1 < argc) words = std::strtoll(argv[++i], nullptr, 10);
+        if (a == "--dir" && i + 1 < argc)
+            dir = argv[++i];
+        else if (a == "--words" && i + 1 < argc)
+            words = std::strtoll(argv[++i], nullptr, 10);
         else {
             std::fprintf(stderr, "usage: bench_vectors [--dir DIR] [--words N]\n");
             return 2;
@@ -143,7 +145,8 @@ int main(int argc, char** argv) {
         std::printf("free space in %s: %.1f GB -> %s file: %" PRId64 " x %d\n", dir.c_str(), free_gb,
                     words == 3000000 ? "full GoogleNews-sized" : "REDUCED (less than 8 GB free)", words, dim);
     } else {
-        std::printf("free space in %s: %.1f GB; --words %" PRId64 " x %d\n", dir.c_str(), free_gb, words, dim);
+        std::printf("free space in %s: %.1f GB; --words %" PRId64 " x %d\n", dir.c_str(), free_gb, words,
+                    dim);
     }
 
     // 1. Write the file.
@@ -153,7 +156,8 @@ int main(int argc, char** argv) {
     {
         FILE* f = std::fopen(file.path.c_str(), "wb");
         if (!f) {
-            std::fprintf(stderr, "bench_vectors: cannot create %s: %s\n", file.path.c_str(), std::strerror(errno));
+            std::fprintf(stderr, "bench_vectors: cannot create %s: %s\n", file.path.c_str(),
+                         std::strerror(errno));
             return 1;
         }
         std::vector<char> out;
@@ -209,7 +213,8 @@ int main(int argc, char** argv) {
 
     const int64_t base_rss = vm_kib("VmRSS");
     const bool can_reset = reset_peak();
-    std::printf("baseline RSS %s; peak-RSS reset via /proc/self/clear_refs: %s\n", mib(double(base_rss) * 1024).c_str(),
+    std::printf("baseline RSS %s; peak-RSS reset via /proc/self/clear_refs: %s\n",
+                mib(double(base_rss) * 1024).c_str(),
                 can_reset ? "yes" : "NO (the keep figures are measured first, the full ones include them)");
 
     // 2. keep = 50 words.
@@ -231,11 +236,12 @@ int main(int argc, char** argv) {
             std::fprintf(stderr, "bench_vectors: WRONG: %zu words kept, 45 expected\n", wv.size());
             return 1;
         }
-        std::printf("\nload, keep 50 words (45 present): %.2f s (%.0f MB/s), %zu words, memory_bytes %s, "
-                    "peak RSS %s (+%s over the baseline)\n",
-                    t, file_bytes / 1e6 / t, wv.size(), mib(double(wv.memory_bytes())).c_str(),
-                    mib(double(vm_kib("VmHWM")) * 1024).c_str(),
-                    mib(double(vm_kib("VmHWM") - base_rss) * 1024).c_str());
+        std::printf(
+            "\nload, keep 50 words (45 present): %.2f s (%.0f MB/s), %zu words, memory_bytes %s, "
+            "peak RSS %s (+%s over the baseline)\n",
+            t, file_bytes / 1e6 / t, wv.size(), mib(double(wv.memory_bytes())).c_str(),
+            mib(double(vm_kib("VmHWM")) * 1024).c_str(),
+            mib(double(vm_kib("VmHWM") - base_rss) * 1024).c_str());
     }
 
     // 3. Full loads: cold (file pages dropped first, when possible) then warm.
@@ -261,14 +267,16 @@ int main(int argc, char** argv) {
         }
         const aff::word_vectors& wv = *r.value();
         const int64_t hwm = vm_kib("VmHWM");
-        std::printf("\nfull load (%s): %.2f s (%.0f MB/s), %zu words, memory_bytes %s (vectors %s), "
-                    "peak RSS %s (+%s over the %s before)\n",
-                    pass == 0 ? "cold: file pages dropped with posix_fadvise" : "warm: from the page cache", t,
-                    file_bytes / 1e6 / t, wv.size(), mib(double(wv.memory_bytes())).c_str(),
-                    mib(double(wv.size()) * dim * 4).c_str(), mib(double(hwm) * 1024).c_str(),
-                    mib(double(hwm - rss0) * 1024).c_str(), mib(double(rss0) * 1024).c_str());
+        std::printf(
+            "\nfull load (%s): %.2f s (%.0f MB/s), %zu words, memory_bytes %s (vectors %s), "
+            "peak RSS %s (+%s over the %s before)\n",
+            pass == 0 ? "cold: file pages dropped with posix_fadvise" : "warm: from the page cache", t,
+            file_bytes / 1e6 / t, wv.size(), mib(double(wv.memory_bytes())).c_str(),
+            mib(double(wv.size()) * dim * 4).c_str(), mib(double(hwm) * 1024).c_str(),
+            mib(double(hwm - rss0) * 1024).c_str(), mib(double(rss0) * 1024).c_str());
         if (wv.size() != size_t(words)) {
-            std::fprintf(stderr, "bench_vectors: WRONG: %zu words loaded, %" PRId64 " expected\n", wv.size(), words);
+            std::fprintf(stderr, "bench_vectors: WRONG: %zu words loaded, %" PRId64 " expected\n", wv.size(),
+                         words);
             return 1;
         }
         rng pick(99);
@@ -317,13 +325,14 @@ int main(int argc, char** argv) {
         const double oov_rate = rate([&] {
             for (int k = 0; k < npairs; ++k) sink += wv.similarity(oov[size_t(k)], b[size_t(k)]).value_or(0);
         });
-        std::printf("\nsimilarity (best of 5 x 0.2 s, %d random pairs of loaded words, single thread):\n"
-                    "  word_vectors::similarity (2 lookups + cosine): %.2f M calls/s (%.0f ns/call)\n"
-                    "  cosine_gensim on vector pointers (dim 300):    %.2f M calls/s (%.0f ns/call)\n"
-                    "  similarity with an OOV first word:             %.2f M calls/s (%.0f ns/call)\n"
-                    "(checksum %.6g)\n",
-                    npairs, sim_rate / 1e6, 1e9 / sim_rate, cos_rate / 1e6, 1e9 / cos_rate, oov_rate / 1e6,
-                    1e9 / oov_rate, sink);
+        std::printf(
+            "\nsimilarity (best of 5 x 0.2 s, %d random pairs of loaded words, single thread):\n"
+            "  word_vectors::similarity (2 lookups + cosine): %.2f M calls/s (%.0f ns/call)\n"
+            "  cosine_gensim on vector pointers (dim 300):    %.2f M calls/s (%.0f ns/call)\n"
+            "  similarity with an OOV first word:             %.2f M calls/s (%.0f ns/call)\n"
+            "(checksum %.6g)\n",
+            npairs, sim_rate / 1e6, 1e9 / sim_rate, cos_rate / 1e6, 1e9 / cos_rate, oov_rate / 1e6,
+            1e9 / oov_rate, sink);
     }
     std::printf("\ndeleting %s\n", file.path.c_str());
     return 0;

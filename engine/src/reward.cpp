@@ -234,7 +234,7 @@ bool ref_extract(const json_doc& d, const jnode& data, std::string_view key, siz
 
 double ref_accuracy(const json_doc& pred, const json_doc& gt, const reward_config& cfg) {
     // The GT is read first: an unreadable GT scores 0 whatever the prediction.
-    xy_list gb, gp, pb, pp;
+    thread_local xy_list gb, gp, pb, pp;  // reused: no allocation per call once warm
     const size_t cut = size_t(std::max(cfg.max_items, 0));
     if (!ref_extract(gt, gt.root(), "bbox_2d", cut, gb) || !ref_extract(gt, gt.root(), "point_2d", cut, gp)) return 0.0;
     if (!ref_extract(pred, pred.root(), "bbox_2d", cut, pb) || !ref_extract(pred, pred.root(), "point_2d", cut, pp))
@@ -249,7 +249,8 @@ double ref_accuracy(const json_doc& pred, const json_doc& gt, const reward_confi
     const int kp = pp.width, kg = gp.width;
     if (kp < 2 || !(kp == kg || kg == 1 || kp == 1)) return 0.0;
     const int k = std::max(kp, kg);
-    std::vector<double> cost(m * n);
+    thread_local std::vector<double> cost;
+    cost.resize(m * n);
     for (size_t i = 0; i < m; ++i) {
         const double* a = &pb.v[i * 4];
         const double* p = &pp.v[i * size_t(kp)];
@@ -283,24 +284,50 @@ double ref_accuracy(const json_doc& pred, const json_doc& gt, const reward_confi
 }
 
 // aff_r1_score_non_repeat_reward: split on '.', strip, drop empties; 0 at the second repeat.
+// The set of seen sentences is a flat open-addressing table reused across calls (no allocation per
+// sentence, as std::unordered_set would make).
 double ref_non_repeat(std::string_view s) {
-    thread_local std::unordered_set<std::string_view> seen;
-    seen.clear();
+    thread_local std::vector<std::string_view> table;
+    thread_local std::vector<uint32_t> used;  // slot indices filled in this call, to clear cheaply
+    size_t sentences = 1;
+    for (char c : s) sentences += c == '.';
+    size_t cap = 16;
+    while (cap < sentences * 2) cap <<= 1;
+    if (table.size() < cap) table.assign(cap, std::string_view());
+    cap = table.size();
+    const size_t mask = cap - 1;
+    auto hash = [](std::string_view v) {
+        uint64_t h = 1469598103934665603ULL;  // FNV-1a
+        for (unsigned char c : v) h = (h ^ c) * 1099511628211ULL;
+        return h;
+    };
     int repeats = 0;
+    double result = 1.0;
     size_t pos = 0;
     while (pos <= s.size()) {
         size_t dot = s.find('.', pos);
         size_t end = dot == std::string_view::npos ? s.size() : dot;
         std::string_view sentence = detail::py_strip(s.substr(pos, end - pos));
         if (!sentence.empty()) {
-            if (seen.count(sentence)) ++repeats;
-            if (repeats >= 2) return 0.0;
-            seen.insert(sentence);
+            size_t slot = size_t(hash(sentence)) & mask;
+            bool seen = false;
+            while (table[slot].data() != nullptr) {
+                if (table[slot] == sentence) { seen = true; break; }
+                slot = (slot + 1) & mask;
+            }
+            if (seen) ++repeats;
+            if (repeats >= 2) { result = 0.0; break; }
+            if (!seen) {
+                table[slot] = sentence;
+                used.push_back(uint32_t(slot));
+            }
         }
         if (dot == std::string_view::npos) break;
         pos = dot + 1;
     }
-    return 1.0;
+    for (uint32_t u : used) table[u] = std::string_view();
+    used.clear();
+    return result;
 }
 
 // aff_reward_compute_score with gensim's list semantics: exactly one item gives a real cosine; two
@@ -329,10 +356,17 @@ reward_breakdown score_reference(std::string_view predict, std::string_view solu
     reward_breakdown r;
     r.similarity = vision_reasoner ? "none" : (sim ? sim->name() : "exact");
     thread_local json_doc pred, gt;
+    // A GRPO step scores a group of responses against one solution: parse it once.
+    thread_local std::string gt_text;
+    thread_local bool gt_ok = false, gt_valid = false;
+    if (!gt_valid || solution != gt_text) {
+        gt_text.assign(solution);
+        gt_ok = detail::json_lite_parse(solution, gt);
+        gt_valid = true;
+    }
     std::string_view group;
     const bool have_group = py_answer_group(predict, group);
     const bool pred_ok = have_group && detail::json_lite_parse(group, pred);
-    const bool gt_ok = detail::json_lite_parse(solution, gt);
     if (pred_ok) r.predicted_items = int(std::max<int64_t>(py_len(pred, pred.root()), -1));
     if (gt_ok) r.gt_items = int(std::max<int64_t>(py_len(gt, gt.root()), -1));
 

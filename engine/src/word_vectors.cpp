@@ -25,12 +25,12 @@ namespace aff {
 
 namespace {
 
-constexpr size_t kChunk = size_t(4) << 20;        // read size: 4 MiB
-constexpr size_t kMaxHeader = 4096;               // a header line longer than this is not a header
-constexpr size_t kMaxWord = size_t(1) << 16;      // a binary word longer than this: not word2vec binary
-constexpr size_t kMaxLine = size_t(256) << 20;    // a text line longer than this: not word2vec text
-constexpr int64_t kMaxDim = int64_t(1) << 24;     // sanity bound on the header's dimension
-constexpr int64_t kProgressEvery = 1 << 16;       // entries between progress callbacks
+constexpr size_t kChunk = size_t(4) << 20;      // read size: 4 MiB
+constexpr size_t kMaxHeader = 4096;             // a header line longer than this is not a header
+constexpr size_t kMaxWord = size_t(1) << 16;    // a binary word longer than this: not word2vec binary
+constexpr size_t kMaxLine = size_t(256) << 20;  // a text line longer than this: not word2vec text
+constexpr int64_t kMaxDim = int64_t(1) << 24;   // sanity bound on the header's dimension
+constexpr int64_t kProgressEvery = 1 << 16;     // entries between progress callbacks
 constexpr size_t npos = std::numeric_limits<size_t>::max();
 
 static_assert(std::endian::native == std::endian::little,
@@ -80,10 +80,14 @@ bool parse_value(const char* b, const char* e, float& out) {
 #endif
     // float32 rounding of a float64: out-of-range magnitudes become +-inf (numpy's cast), never UB.
     constexpr double kFltOverflow = 0x1.ffffffp+127;  // FLT_MAX + half an ulp: rounds to inf
-    if (std::isnan(d)) out = std::numeric_limits<float>::quiet_NaN();
-    else if (d >= kFltOverflow) out = std::numeric_limits<float>::infinity();
-    else if (d <= -kFltOverflow) out = -std::numeric_limits<float>::infinity();
-    else out = float(d);
+    if (std::isnan(d))
+        out = std::numeric_limits<float>::quiet_NaN();
+    else if (d >= kFltOverflow)
+        out = std::numeric_limits<float>::infinity();
+    else if (d <= -kFltOverflow)
+        out = -std::numeric_limits<float>::infinity();
+    else
+        out = float(d);
     return true;
 }
 
@@ -137,7 +141,9 @@ std::string gib(uint64_t bytes) {
 
 }  // namespace
 
-void word_vectors::free_deleter::operator()(float* p) const { std::free(p); }
+void word_vectors::free_deleter::operator()(float* p) const {
+    std::free(p);
+}
 
 std::string_view word_vectors::word(size_t r) const {
     assert(r < rows_);
@@ -266,7 +272,8 @@ struct word_vectors_loader {
                 end -= begin;
                 begin = 0;
             }
-            if (buf.size() < need + 1) buf.resize(std::max(need, 2 * (buf.size() - 1)) + 1);  // a larger entry
+            if (buf.size() < need + 1)
+                buf.resize(std::max(need, 2 * (buf.size() - 1)) + 1);  // a larger entry
             const size_t room = buf.size() - 1 - end;
             const int64_t n = read(buf.data() + end, std::min(room, kChunk));
             if (n < 0 || size_t(n) > room) {
@@ -290,8 +297,8 @@ struct word_vectors_loader {
     size_t find(char c, size_t from, size_t max) {
         size_t scanned = from;
         for (;;) {
-            const char* p = static_cast<const char*>(
-                std::memchr(buf.data() + begin + scanned, c, avail() - scanned));
+            const char* p =
+                static_cast<const char*>(std::memchr(buf.data() + begin + scanned, c, avail() - scanned));
             if (p) return size_t(p - (buf.data() + begin));
             scanned = avail();
             if (eof || scanned >= max) return npos;
@@ -329,10 +336,11 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
     int64_t count = 0, dim = 0;
     if (fields.size() != 2 || !parse_int(fields[0], count) || !parse_int(fields[1], dim) || count < 0 ||
         dim < 1 || dim > kMaxDim) {
-        error e = make_error(errc::parse_error,
-                             "bad header \"" + shown(header, 80) +
-                                 "\": expected \"<count> <dim>\" (two integers, count >= 0, 1 <= dim <= 16777216): "
-                                 "not a word2vec file, or a file without a header");
+        error e =
+            make_error(errc::parse_error,
+                       "bad header \"" + shown(header, 80) +
+                           "\": expected \"<count> <dim>\" (two integers, count >= 0, 1 <= dim <= 16777216): "
+                           "not a word2vec file, or a file without a header");
         e.line = 1;
         return e;
     }
@@ -357,8 +365,8 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
             p = std::malloc(size_t(bytes));
         if (!p) {
             error e = make_error(errc::unsupported,
-                                 "the header announces " + std::to_string(total) + " x " + std::to_string(dim) +
-                                     " vectors (" + gib(bytes) +
+                                 "the header announces " + std::to_string(total) + " x " +
+                                     std::to_string(dim) + " vectors (" + gib(bytes) +
                                      "), more memory than can be allocated here: load only the words needed "
                                      "(keep) or fewer entries (limit)");
             e.line = 1;
@@ -380,8 +388,10 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
         if (!keep_word(w) || wv->find_row(w) != npos) return;  // not wanted, or a repeat: first one wins
         assert(wv->rows_ < wv->capacity_rows_);
         float* dst = wv->data_.get() + wv->rows_ * size_t(dim);
-        if (raw) std::memcpy(dst, raw, size_t(row_bytes));
-        else std::memcpy(dst, vals, size_t(row_bytes));
+        if (raw)
+            std::memcpy(dst, raw, size_t(row_bytes));
+        else
+            std::memcpy(dst, vals, size_t(row_bytes));
         wv->words_.append(w.data(), w.size());
         wv->word_end_.push_back(wv->words_.size());
         wv->insert_row(w, wv->rows_);
@@ -453,7 +463,7 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
             bool bad = false;
             size_t bad_col = 0;
             if (sp) {
-                for (const char* p = sp + 1;; ) {
+                for (const char* p = sp + 1;;) {
                     const char* q = static_cast<const char*>(std::memchr(p, ' ', size_t(le - p)));
                     const char* te = q ? q : le;
                     if (n < dim && !bad) {
@@ -469,8 +479,8 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
             }
             if (n != dim) {
                 error err = make_error(errc::parse_error,
-                                       entry_where(e) + " (word \"" + shown(w) + "\"): " +
-                                           std::to_string(n) + " values, the header says " + std::to_string(dim) +
+                                       entry_where(e) + " (word \"" + shown(w) + "\"): " + std::to_string(n) +
+                                           " values, the header says " + std::to_string(dim) +
                                            ": a damaged line, or not a word2vec text file (if it is binary, "
                                            "say so)");
                 err.line = e + 2;
@@ -479,11 +489,12 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
             if (bad) {
                 const char* te = lb + bad_col;
                 while (te < le && *te != ' ') ++te;
-                error err = make_error(errc::parse_error,
-                                       entry_where(e) + " (word \"" + shown(w) + "\"): value \"" +
-                                           shown(std::string_view(lb + bad_col, size_t(te - (lb + bad_col)))) +
-                                           "\" is not a number: a damaged line, or not a word2vec text file "
-                                           "(if it is binary, say so)");
+                error err =
+                    make_error(errc::parse_error,
+                               entry_where(e) + " (word \"" + shown(w) + "\"): value \"" +
+                                   shown(std::string_view(lb + bad_col, size_t(te - (lb + bad_col)))) +
+                                   "\" is not a number: a damaged line, or not a word2vec text file "
+                                   "(if it is binary, say so)");
                 err.line = e + 2;
                 err.column = int64_t(bad_col);
                 return err;

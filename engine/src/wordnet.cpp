@@ -52,10 +52,14 @@ bool parse_uint(std::string_view t, int base, uint64_t& out) {
     uint64_t v = 0;
     for (char c : t) {
         int d;
-        if (c >= '0' && c <= '9') d = c - '0';
-        else if (base == 16 && c >= 'a' && c <= 'f') d = c - 'a' + 10;
-        else if (base == 16 && c >= 'A' && c <= 'F') d = c - 'A' + 10;
-        else return false;
+        if (c >= '0' && c <= '9')
+            d = c - '0';
+        else if (base == 16 && c >= 'a' && c <= 'f')
+            d = c - 'a' + 10;
+        else if (base == 16 && c >= 'A' && c <= 'F')
+            d = c - 'A' + 10;
+        else
+            return false;
         v = v * uint64_t(base) + uint64_t(d);
     }
     out = v;
@@ -64,8 +68,9 @@ bool parse_uint(std::string_view t, int base, uint64_t& out) {
 
 error file_error(const char* file, int64_t line, const std::string& what) {
     error e = make_error(errc::parse_error,
-                         what + ": not a WordNet 3.0 database file, or a damaged one; reinstall Debian's "
-                                "wordnet-base (tools/setup.sh)");
+                         what +
+                             ": not a WordNet 3.0 database file, or a damaged one; reinstall Debian's "
+                             "wordnet-base (tools/setup.sh)");
     e.file = file;
     e.line = line;
     return e;
@@ -120,7 +125,8 @@ status parse_data(std::string_view text, int pos, const char* file, std::vector<
             uint64_t o = 0;
             if (!tk.next(sym) || !tk.next(off) || !tk.next(ppos) || !tk.next(st) || !parse_uint(off, 10, o) ||
                 ppos.size() != 1)
-                return bad("pointer " + std::to_string(i + 1) + " of " + std::to_string(p_cnt) + " is incomplete");
+                return bad("pointer " + std::to_string(i + 1) + " of " + std::to_string(p_cnt) +
+                           " is incomplete");
             // Hypernyms and instance hypernyms (only nouns have '@i' in WordNet 3.0).
             if ((sym == "@" || sym == "@i") && ppos[0] == want) s.hypernym_offsets.push_back(o);
         }
@@ -145,8 +151,9 @@ result<std::unique_ptr<wordnet>> wordnet::load(std::string_view index_verb, std:
         status st = parse_data(data_text[pos], pos, data_files[pos], pending[pos]);
         if (!st) return st.error();
         if (pending[pos].empty()) {
-            error e = make_error(errc::parse_error, std::string("no synsets in ") + data_files[pos] +
-                                                        ": is it the right file? Reinstall Debian's wordnet-base");
+            error e =
+                make_error(errc::parse_error, std::string("no synsets in ") + data_files[pos] +
+                                                  ": is it the right file? Reinstall Debian's wordnet-base");
             e.file = data_files[pos];
             return e;
         }
@@ -170,10 +177,11 @@ result<std::unique_ptr<wordnet>> wordnet::load(std::string_view index_verb, std:
                 for (uint64_t o : p.hypernym_offsets) {
                     auto it = by_offset[pos].find(o);
                     if (it == by_offset[pos].end()) {
-                        error e = make_error(errc::parse_error,
-                                             "synset " + std::to_string(p.offset) + " points to a hypernym " +
-                                                 std::to_string(o) + " that " + data_files[pos] +
-                                                 " lacks: a damaged data file; reinstall Debian's wordnet-base");
+                        error e =
+                            make_error(errc::parse_error,
+                                       "synset " + std::to_string(p.offset) + " points to a hypernym " +
+                                           std::to_string(o) + " that " + data_files[pos] +
+                                           " lacks: a damaged data file; reinstall Debian's wordnet-base");
                         e.file = data_files[pos];
                         return e;
                     }
@@ -191,14 +199,17 @@ result<std::unique_ptr<wordnet>> wordnet::load(std::string_view index_verb, std:
         std::string_view line;
         while (lines.next(line)) {
             if (line.empty() || line[0] == ' ') continue;
-            auto bad = [&](const std::string& what) { return file_error(index_files[pos], lines.number, what); };
+            auto bad = [&](const std::string& what) {
+                return file_error(index_files[pos], lines.number, what);
+            };
             tokens tk{line};
             std::string_view lemma, t;
             uint64_t synset_cnt = 0, p_cnt = 0;
             if (!tk.next(lemma)) return bad("expected a lemma");
             if (!tk.next(t) || t.size() != 1 || t[0] != want)
                 return bad(std::string("expected pos '") + want + "' (are the files swapped?)");
-            if (!tk.next(t) || !parse_uint(t, 10, synset_cnt) || synset_cnt == 0) return bad("expected synset_cnt");
+            if (!tk.next(t) || !parse_uint(t, 10, synset_cnt) || synset_cnt == 0)
+                return bad("expected synset_cnt");
             if (!tk.next(t) || !parse_uint(t, 10, p_cnt)) return bad("expected p_cnt");
             for (uint64_t i = 0; i < p_cnt; ++i)
                 if (!tk.next(t)) return bad("fewer pointer symbols than p_cnt");
@@ -216,8 +227,9 @@ result<std::unique_ptr<wordnet>> wordnet::load(std::string_view index_verb, std:
             map[std::string(lemma)] = std::move(senses);
         }
         if (map.empty()) {
-            error e = make_error(errc::parse_error, std::string("no lemmas in ") + index_files[pos] +
-                                                        ": is it the right file? Reinstall Debian's wordnet-base");
+            error e =
+                make_error(errc::parse_error, std::string("no lemmas in ") + index_files[pos] +
+                                                  ": is it the right file? Reinstall Debian's wordnet-base");
             e.file = index_files[pos];
             return e;
         }
@@ -246,7 +258,7 @@ result<std::unique_ptr<wordnet>> wordnet::load(std::string_view index_verb, std:
     // is ignored.
     {
         const size_t n = wn->synsets_.size();
-        std::vector<uint8_t> state(n, 0);  // 0 new, 1 on the walk, 2 done
+        std::vector<uint8_t> state(n, 0);              // 0 new, 1 on the walk, 2 done
         std::vector<std::pair<size_t, size_t>> stack;  // (synset, next hypernym to visit)
         for (size_t start = 0; start < n; ++start) {
             if (state[start]) continue;
@@ -279,8 +291,12 @@ result<std::unique_ptr<wordnet>> wordnet::load(std::string_view index_verb, std:
     return wn;
 }
 
-int wordnet::min_depth(size_t s) const { return s == root ? 0 : synsets_[s].min_depth; }
-int wordnet::max_depth(size_t s) const { return s == root ? 0 : synsets_[s].max_depth; }
+int wordnet::min_depth(size_t s) const {
+    return s == root ? 0 : synsets_[s].min_depth;
+}
+int wordnet::max_depth(size_t s) const {
+    return s == root ? 0 : synsets_[s].max_depth;
+}
 const std::string& wordnet::name_of(size_t s) const {
     static const std::string root_name = kRootName;
     return s == root ? root_name : synsets_[s].name;
@@ -323,8 +339,10 @@ int shortest_through_common(const anc& ax, const anc& ay) {
     int best = std::numeric_limits<int>::max();
     size_t i = 0, j = 0;
     while (i < ax.size() && j < ay.size()) {
-        if (ax[i].first < ay[j].first) ++i;
-        else if (ay[j].first < ax[i].first) ++j;
+        if (ax[i].first < ay[j].first)
+            ++i;
+        else if (ay[j].first < ax[i].first)
+            ++j;
         else {
             best = std::min(best, ax[i].second + ay[j].second);
             ++i;
@@ -343,8 +361,10 @@ double wordnet::wup(size_t s1, const anc& a1, size_t s2, const anc& a2) const {
     size_t i = 0, j = 0;
     std::vector<size_t> common;
     while (i < a1.size() && j < a2.size()) {
-        if (a1[i].first < a2[j].first) ++i;
-        else if (a2[j].first < a1[i].first) ++j;
+        if (a1[i].first < a2[j].first)
+            ++i;
+        else if (a2[j].first < a1[i].first)
+            ++j;
         else {
             common.push_back(a1[i].first);
             ++i;
@@ -390,8 +410,10 @@ std::optional<double> wordnet::synset_similarity(std::string_view name1, std::st
 const std::string* wordnet::resolve(std::string_view word, std::string& storage) const {
     storage.assign(word.data(), word.size());
     for (char& c : storage) {
-        if (c >= 'A' && c <= 'Z') c = char(c - 'A' + 'a');
-        else if (c == ' ') c = '_';
+        if (c >= 'A' && c <= 'Z')
+            c = char(c - 'A' + 'a');
+        else if (c == ' ')
+            c = '_';
     }
     if (verbs_.count(storage) || nouns_.count(storage)) return &storage;
     const size_t u = storage.find('_');

@@ -1,10 +1,10 @@
 #include "io/vectors_io.h"
 
-#include <cerrno>
-#include <cstring>
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
+#include <cerrno>
+#include <cstring>
 
 #include "io/files.h"
 
@@ -35,10 +35,10 @@ result<std::unique_ptr<word_vectors>> word_vectors_load_file(
     f.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
     if (f.fd < 0) {
         const int err = errno;
-        return with_path(make_error(errc::io_error,
-                                    std::string("cannot open the word2vec file: ") + std::strerror(err) +
-                                        (err == ENOENT ? " (check the path given for the vectors)" : "")),
-                         path);
+        return with_path(
+            make_error(errc::io_error, std::string("cannot open the word2vec file: ") + std::strerror(err) +
+                                           (err == ENOENT ? " (check the path given for the vectors)" : "")),
+            path);
     }
     struct stat st;
     if (::fstat(f.fd, &st) == 0 && S_ISDIR(st.st_mode))
@@ -66,8 +66,9 @@ result<std::unique_ptr<word_vectors>> word_vectors_load_file(
         while (got < head.size()) {
             const int64_t n = read_some(head.data() + got, head.size() - got);
             if (n < 0)
-                return with_path(make_error(errc::io_error, std::string("read failed: ") + std::strerror(read_errno)),
-                                 path);
+                return with_path(
+                    make_error(errc::io_error, std::string("read failed: ") + std::strerror(read_errno)),
+                    path);
             if (n == 0) break;
             got += size_t(n);
         }
@@ -93,10 +94,12 @@ result<std::unique_ptr<word_vectors>> word_vectors_load_file(
     result<std::unique_ptr<word_vectors>> r = word_vectors::load(reader, opt);
     if (!r) {
         error e = r.error();
-        if (e.code == errc::io_error && read_errno != 0) e.message += std::string(" (") + std::strerror(read_errno) + ")";
+        if (e.code == errc::io_error && read_errno != 0)
+            e.message += std::string(" (") + std::strerror(read_errno) + ")";
         if (format == vectors_format::detect && e.code == errc::parse_error && e.line != 1)
-            e.message += binary ? " [read as binary: the format was detected; override it if the file is text]"
-                                : " [read as text: the format was detected; override it if the file is binary]";
+            e.message += binary
+                             ? " [read as binary: the format was detected; override it if the file is text]"
+                             : " [read as text: the format was detected; override it if the file is binary]";
         return with_path(std::move(e), path);
     }
     return r;
@@ -127,6 +130,8 @@ result<std::unique_ptr<wordnet>> wordnet_load_dir(const std::string& dir) {
     return wn;
 }
 
-result<std::unique_ptr<wordnet>> wordnet_load_default() { return wordnet_load_dir(kWordnetDefaultDir); }
+result<std::unique_ptr<wordnet>> wordnet_load_default() {
+    return wordnet_load_dir(kWordnetDefaultDir);
+}
 
 }  // namespace aff::native

@@ -826,7 +826,7 @@ TEST(reward_default_fix5_values_checked_bad_item_unmatched) {
     // Floats are numbers: [105.0, ...] is the worked example again -> 10 in both.
     const std::string floats = "[{\"bbox_2d\": [105.0,105,205,205e0], \"point_2d\": [160,160.0], \"affordance\": \"hold\"}]";
     CHECK_TERMS(score(r1(floats), sol1, "hold", kDef), 1, 3, 3, 1, 1, 1);
-    // (No '.'-free text here: "105.0" splits into sentences "...105", "0,105,205,205e0]...160",
+    // (The dots of "105.0" and "160.0" split the response into the sentences "...[105", "0,105,205,205e0]...[160,160",
     //  "0]...": no repeats, non_repeat 1.)
     CHECK_TERMS(score(r1(floats), sol1, "hold", kRef), 1, 3, 3, 1, 1, 1);
 }

@@ -58,7 +58,8 @@ aff::byte_reader reader_of(const std::string& text, size_t step = 1 << 30) {
     };
 }
 
-aff::result<std::unique_ptr<aff::word_vectors>> load(const std::string& text, bool binary, size_t step = 1 << 30,
+aff::result<std::unique_ptr<aff::word_vectors>> load(const std::string& text, bool binary,
+                                                     size_t step = 1 << 30,
                                                      const std::unordered_set<std::string>* keep = nullptr,
                                                      int64_t limit = -1) {
     aff::word_vectors_options opt;
@@ -77,7 +78,7 @@ const std::vector<entry> kEntries = {
     {"hold", {3.0f, 4.0f, 0.0f}},
     {"Hold", {4.0f, 3.0f, 0.0f}},
     {"cut_with", {1.0f, 1.0f, 0.0f}},
-    {"\xc3\xbc\x62\x65r", {-0.5f, 0.25f, 1e-30f}},  // "über": 2-byte UTF-8
+    {"\xc3\xbc\x62\x65r", {-0.5f, 0.25f, 1e-30f}},     // "über": 2-byte UTF-8
     {"\xe6\x9d\xaf\xe5\xad\x90", {0.0f, 0.0f, 0.0f}},  // a CJK word, 3-byte UTF-8, the zero vector
 };
 
@@ -196,8 +197,8 @@ TEST(text_reads_like_numpy_float32) {
         const float* t = wv.vector("tiny");
         REQUIRE(t != nullptr);
         CHECK_EQ(t[0], 0.100000001490116119384765625f);
-        CHECK_EQ(t[1], 0.0f);                                   // underflows to 0 in float32
-        CHECK(std::isinf(t[2]) && t[2] < 0);                    // overflows: float32(-1e39) = -inf
+        CHECK_EQ(t[1], 0.0f);                 // underflows to 0 in float32
+        CHECK(std::isinf(t[2]) && t[2] < 0);  // overflows: float32(-1e39) = -inf
     }
 }
 
@@ -361,7 +362,7 @@ TEST(format_detection) {
     CHECK(aff::word_vectors_detect_binary(make_binary(kEntries, 3)));
     CHECK(!aff::word_vectors_detect_binary("2 3\nhold 0.1 -2.5e-3 nan\nx 1 2 3\n"));
     CHECK(!aff::word_vectors_detect_binary("2 3\nhold 0.1 -2.5e-3"));  // cut inside the first line
-    CHECK(aff::word_vectors_detect_binary("2 3\n"));                     // nothing to decide by
+    CHECK(aff::word_vectors_detect_binary("2 3\n"));                   // nothing to decide by
     // A binary vector of 0.5f = 00 00 00 3f: NUL bytes are no text.
     std::string half = "1 1\nx ";
     put_float(half, 0.5f);
@@ -400,7 +401,8 @@ const char* kToyDataNoun =
     "00000050 06 n 01 cup 0 001 @ 00000020 n 0000 | \n"
     "00000060 09 n 01 idea 0 000 | a second root\n"
     "00000070 04 n 01 cut 0 001 @ 00000020 n 0000 | \n"
-    "00000080 04 n 0b w01 0 w02 0 w03 0 w04 0 w05 0 w06 0 w07 0 w08 0 w09 0 w10 0 w11 0 001 @ 00000020 n 0000 | \n";
+    "00000080 04 n 0b w01 0 w02 0 w03 0 w04 0 w05 0 w06 0 w07 0 w08 0 w09 0 w10 0 w11 0 001 @ 00000020 n "
+    "0000 | \n";
 const char* kToyIndexNoun =
     "  1 license\n"
     "city n 1 1 @ 1 0 00000030  \n"
@@ -482,9 +484,9 @@ TEST(wordnet_toy_lookup) {
     auto wn = toy();
     REQUIRE(wn != nullptr);
     CHECK(wn->contains("sit"));
-    CHECK(wn->contains("SIT"));                // lower-cased
-    CHECK(wn->contains("cut_with"));           // first-word fallback
-    CHECK(wn->contains("Sit On"));             // "sit_on" -> "sit"
+    CHECK(wn->contains("SIT"));       // lower-cased
+    CHECK(wn->contains("cut_with"));  // first-word fallback
+    CHECK(wn->contains("Sit On"));    // "sit_on" -> "sit"
     CHECK(!wn->contains("stand"));
     CHECK(!wn->contains("_sit"));
     CHECK(!wn->similarity("stand", "sit").has_value());
@@ -493,14 +495,16 @@ TEST(wordnet_toy_lookup) {
 }
 
 TEST(wordnet_parse_errors) {
-    auto bad_ptr = aff::wordnet::load(kToyIndexVerb,
-                                      "00000001 29 v 01 rest 0 000 | ok\n"
-                                      "00000002 35 v 01 sit 0 002 @ 00000001 v 0000 | two pointers announced\n",
-                                      kToyIndexNoun, kToyDataNoun);
+    auto bad_ptr =
+        aff::wordnet::load(kToyIndexVerb,
+                           "00000001 29 v 01 rest 0 000 | ok\n"
+                           "00000002 35 v 01 sit 0 002 @ 00000001 v 0000 | two pointers announced\n",
+                           kToyIndexNoun, kToyDataNoun);
     REQUIRE(!bad_ptr.has_value());
     CHECK_EQ(bad_ptr.error().file, std::string("data.verb"));
     CHECK_EQ(bad_ptr.error().line, int64_t(2));
-    auto missing = aff::wordnet::load("sit v 1 0 1 0 00000099  \n", kToyDataVerb, kToyIndexNoun, kToyDataNoun);
+    auto missing =
+        aff::wordnet::load("sit v 1 0 1 0 00000099  \n", kToyDataVerb, kToyIndexNoun, kToyDataNoun);
     REQUIRE(!missing.has_value());
     CHECK_EQ(missing.error().file, std::string("index.verb"));
     CHECK_EQ(missing.error().line, int64_t(1));

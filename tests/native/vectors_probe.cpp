@@ -77,8 +77,10 @@ int main(int argc, char** argv) {
         if (tab == std::string::npos) continue;
         const std::string a = line.substr(0, tab), b = line.substr(tab + 1);
         const std::optional<double> s = wv.similarity(a, b);
-        if (s) std::printf("%s\t%s\t%.9g\n", a.c_str(), b.c_str(), *s);
-        else std::printf("%s\t%s\toov\n", a.c_str(), b.c_str());
+        if (s)
+            std::printf("%s\t%s\t%.9g\n", a.c_str(), b.c_str(), *s);
+        else
+            std::printf("%s\t%s\toov\n", a.c_str(), b.c_str());
     }
     return 0;
 }
