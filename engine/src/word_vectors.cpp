@@ -188,13 +188,21 @@ const float* word_vectors::vector(std::string_view w) const {
 
 size_t word_vectors::memory_bytes() const {
     return sizeof(*this) + capacity_rows_ * size_t(dim_) * sizeof(float) + words_.capacity() +
-           word_end_.capacity() * sizeof(uint64_t) + slots_.capacity() * sizeof(uint32_t);
+           word_end_.capacity() * sizeof(uint64_t) + slots_.capacity() * sizeof(uint32_t) +
+           inv_norm_.capacity() * sizeof(double);
 }
 
+namespace {
+double inverse_norm(const float* v, int dim);
+float unit_dot(const float* a, double ia, const float* b, double ib, int dim);
+}  // namespace
+
 std::optional<double> word_vectors::similarity(std::string_view a, std::string_view b) const {
-    const float* va = vector(a);
-    const float* vb = vector(b);
-    if (!va || !vb) return std::nullopt;
+    const size_t ra = find_row(a), rb = find_row(b);
+    if (ra == npos || rb == npos) return std::nullopt;
+    const float* va = data_.get() + ra * size_t(dim_);
+    const float* vb = data_.get() + rb * size_t(dim_);
+    if (inv_norm_.size() == rows_) return double(unit_dot(va, inv_norm_[ra], vb, inv_norm_[rb], dim_));
     return double(cosine_gensim(va, vb, dim_));
 }
 
@@ -228,7 +236,12 @@ float cosine_gensim(const float* a, const float* b, int dim) {
         __builtin_prefetch(b + i);
     }
 #endif
-    const double ia = inverse_norm(a, dim), ib = inverse_norm(b, dim);
+    return unit_dot(a, inverse_norm(a, dim), b, inverse_norm(b, dim), dim);
+}
+
+namespace {
+
+float unit_dot(const float* a, double ia, const float* b, double ib, int dim) {
     // Unit components: float32(double(x) * inv) (dscal in float64, then .astype(float32)). Products of
     // two float32 values are exact in float64; four partial sums in a fixed order, so the result is
     // the same natively and in wasm.
@@ -244,6 +257,8 @@ float cosine_gensim(const float* a, const float* b, int dim) {
     for (; i < dim; ++i) s0 += u(a[i], ia) * u(b[i], ib);
     return float((s0 + s1) + (s2 + s3));
 }
+
+}  // namespace
 
 // ---------------------------------------------------------------------------------------------
 // The loader: a refillable window over the reader's bytes.
@@ -520,6 +535,9 @@ result<std::unique_ptr<word_vectors>> word_vectors::load(const byte_reader& read
     }
     wv->words_.shrink_to_fit();
     wv->word_end_.shrink_to_fit();
+    // Each row's 1 / norm, once: similarity() is then a single pass over the two rows.
+    wv->inv_norm_.resize(wv->rows_);
+    for (size_t r = 0; r < wv->rows_; ++r) wv->inv_norm_[r] = inverse_norm(wv->data_.get() + r * size_t(wv->dim_), wv->dim_);
     return wv;
 }
 

@@ -429,32 +429,31 @@ bool wordnet::contains(std::string_view word) const {
 }
 
 std::optional<double> wordnet::lemma_similarity(const std::string& a, const std::string& b) const {
-    const std::vector<size_t>* sa = nullptr;
-    const std::vector<size_t>* sb = nullptr;
-    auto va = verbs_.find(a), vb = verbs_.find(b);
-    if (va != verbs_.end() && vb != verbs_.end()) {
-        sa = &va->second;
-        sb = &vb->second;
-    } else {
-        auto na = nouns_.find(a), nb = nouns_.find(b);
-        if (na == nouns_.end() || nb == nouns_.end()) return 0.0;  // no part of speech in common
-        sa = &na->second;
-        sb = &nb->second;
-    }
-    std::vector<anc> aa, ab;
-    aa.reserve(sa->size());
-    ab.reserve(sb->size());
-    for (size_t s : *sa) aa.push_back(ancestors(s));
-    for (size_t s : *sb) ab.push_back(ancestors(s));
-    double best = 0.0;
-    for (size_t i = 0; i < sa->size(); ++i) {
-        for (size_t j = 0; j < sb->size(); ++j) {
-            best = std::max(best, wup((*sa)[i], aa[i], (*sb)[j], ab[j]));
-            best = std::max(best, wup((*sb)[j], ab[j], (*sa)[i], aa[i]));
-            if (best >= 1.0) return best;
+    // The best Wu-Palmer score over the senses the two words share a part of speech in: verbs and
+    // nouns both count ("grasp" and "hold" meet as verbs at 2/3 but share the noun synset clasp.n.02).
+    auto best_over = [&](const std::vector<size_t>& sa, const std::vector<size_t>& sb) {
+        std::vector<anc> aa, ab;
+        aa.reserve(sa.size());
+        ab.reserve(sb.size());
+        for (size_t s : sa) aa.push_back(ancestors(s));
+        for (size_t s : sb) ab.push_back(ancestors(s));
+        double best = 0.0;
+        for (size_t i = 0; i < sa.size(); ++i) {
+            for (size_t j = 0; j < sb.size(); ++j) {
+                best = std::max(best, wup(sa[i], aa[i], sb[j], ab[j]));
+                best = std::max(best, wup(sb[j], ab[j], sa[i], aa[i]));
+                if (best >= 1.0) return best;
+            }
         }
-    }
-    return best;
+        return best;
+    };
+    double best = 0.0;
+    auto va = verbs_.find(a), vb = verbs_.find(b);
+    if (va != verbs_.end() && vb != verbs_.end()) best = best_over(va->second, vb->second);
+    if (best >= 1.0) return best;
+    auto na = nouns_.find(a), nb = nouns_.find(b);
+    if (na != nouns_.end() && nb != nouns_.end()) best = std::max(best, best_over(na->second, nb->second));
+    return best;  // 0 when the words share no part of speech
 }
 
 std::optional<double> wordnet::similarity(std::string_view a, std::string_view b) const {

@@ -591,9 +591,11 @@ TEST(wordnet_real_grasp_hold) {
     CHECK_EQ(wn->synset_similarity("hold.v.02", "grasp.v.01").value_or(-1), 2.0 / 3.0);
     CHECK_EQ(wn->synset_similarity("grasp.v.01", "hold.v.02").value_or(-1), 0.4);
     // Words: the maximum over 2 x 36 verb sense pairs, both orders, is that pair's 2/3 (NLTK 3.8 on the
-    // same files agrees). The nouns would give 1 (both list clasp.n.02, 00812526), but verbs come first.
-    CHECK_EQ(wn->similarity("grasp", "hold").value_or(-1), 2.0 / 3.0);
-    CHECK_EQ(wn->similarity("hold", "grasp").value_or(-1), 2.0 / 3.0);
+    // same files agrees), but nouns count too (wordnet.h): both list clasp.n.02 (00812526), a shared
+    // synset, so the word similarity is 1.
+    CHECK_EQ(wn->synset_similarity("clasp.n.02", "clasp.n.02").value_or(-1), 1.0);
+    CHECK_EQ(wn->similarity("grasp", "hold").value_or(-1), 1.0);
+    CHECK_EQ(wn->similarity("hold", "grasp").value_or(-1), 1.0);
 }
 
 TEST(wordnet_real_cut_sit) {

@@ -80,6 +80,7 @@ private:
     std::string words_;                 // every loaded word, concatenated
     std::vector<uint64_t> word_end_;    // row r's word is words_[word_end_[r-1] (0 for r = 0), word_end_[r])
     std::vector<uint32_t> slots_;       // open addressing, linear probing: row + 1, 0 = empty; size 2^k
+    std::vector<double> inv_norm_;      // 1 / L2 norm of each row (float64), computed once after loading
     size_t find_row(std::string_view word) const;  // row or SIZE_MAX
     void grow_slots(size_t min_rows);
     void insert_row(std::string_view word, size_t row);

@@ -2,7 +2,7 @@
 // wordnet-base package installs in /usr/share/wordnet (index.verb, data.verb, index.noun, data.noun).
 //
 // The default reward profile uses it when no word2vec file is given. Wu-Palmer similarity of two
-// words = the maximum over their synset pairs (same part of speech, verbs first, then nouns) of
+// words = the maximum over their synset pairs of the same part of speech (verbs and nouns) of
 // 2 * depth(lcs) / (depth(a) + depth(b)), with depths counted from a root that all roots of a part of
 // speech share (NLTK's convention for verbs). Multi-word labels use '_' ("cut_with"); when a label is
 // not in WordNet its first '_'-separated word is tried ("cut_with" -> "cut").
@@ -13,8 +13,11 @@
 //  - Words: ASCII letters lower-cased, ' ' -> '_', looked up in index.verb and index.noun as they are
 //    (no morphological reduction: "held" is not "hold"). A word found in neither is replaced by its
 //    text before the first '_'; if that is not found either the word is unknown (similarity nullopt).
-//  - Part of speech: when both words have verb senses, only verb pairs count; else when both have noun
-//    senses, noun pairs; else the similarity is 0 (both known, nothing comparable).
+//  - Part of speech: verb pairs (when both words have verb senses) and noun pairs (when both have noun
+//    senses) both count, and the best wins; the similarity is 0 when they share no part of speech.
+//    (Ours, not NLTK's, which compares one synset pair: affordance labels are verbs that WordNet often
+//    also files as nouns, e.g. "grasp" and "hold" share the noun synset clasp.n.02 but meet only at 2/3
+//    as verbs.)
 //  - A synset's hypernyms are its '@' pointers plus its '@i' ones (instance hypernyms: only nouns have them).
 //    min_depth / max_depth(s) = 0 for a synset without hypernyms, else 1 + the min / max over them.
 //    d(s, x) = the shortest number of hypernym edges from s up to its ancestor x (d(s, s) = 0).
