@@ -16,7 +16,7 @@ shift || true
 
 CXX="${CXX_FUZZ:-clang++}"
 if ! command -v "$CXX" >/dev/null; then
-  echo "fuzz.sh: $CXX not found; install clang (tools/setup.sh does not) or set CXX_FUZZ" >&2
+  echo "fuzz.sh: $CXX not found; run tools/setup.sh (it installs clang) or set CXX_FUZZ" >&2
   exit 2
 fi
 

@@ -29,6 +29,14 @@ run_ctest() {  # run_ctest NAME DIR
 run_ctest native build
 run_ctest wasm build/wasm
 
+# A short libFuzzer run of the response parser (tools/fuzz.sh; longer runs: tools/fuzz.sh 600).
+echo "== fuzz (response parser, 20 s)"
+if tools/fuzz.sh 20 > build/fuzz.log 2>&1; then
+  passed_total=$((passed_total + 1)); tail -2 build/fuzz.log
+else
+  failed=1; failed_total=$((failed_total + 1)); tail -30 build/fuzz.log
+fi
+
 echo "== done in $(( $(date +%s) - start )) s"
 echo "all: ${passed_total} passed, ${failed_total} failed"
 exit $failed
