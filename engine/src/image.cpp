@@ -49,6 +49,23 @@ result<mask> image_decode_mask(const uint8_t* bytes, size_t size) {
     return m;
 }
 
+result<rgb_image> image_decode_rgb(const uint8_t* bytes, size_t size, int64_t max_pixels) {
+    int w = 0, h = 0, c = 0;
+    if (!stbi_info_from_memory(bytes, int(size), &w, &h, &c)) return decode_error();
+    if (max_pixels > 0 && int64_t(w) * h > max_pixels)
+        return make_error(errc::invalid_argument, "image is " + std::to_string(w) + "x" + std::to_string(h) +
+                                                      ", larger than the limit of " + std::to_string(max_pixels) +
+                                                      " pixels");
+    stbi_uc* px = stbi_load_from_memory(bytes, int(size), &w, &h, &c, 3);
+    if (!px) return decode_error();
+    rgb_image img;
+    img.width = w;
+    img.height = h;
+    img.pixels.assign(px, px + size_t(w) * size_t(h) * 3);
+    stbi_image_free(px);
+    return img;
+}
+
 result<heatmap> image_decode_heatmap(const uint8_t* bytes, size_t size) {
     int w = 0, h = 0, c = 0;
     heatmap hm;

@@ -15,10 +15,19 @@
 
 namespace aff {
 
+// An 8-bit RGB image, row-major, 3 bytes per pixel.
+struct rgb_image {
+    int width = 0, height = 0;
+    std::vector<uint8_t> pixels;
+};
+
 // Width and height of an encoded image without decoding its pixels.
 result<extent> image_probe(const uint8_t* bytes, size_t size);
 
 result<mask> image_decode_mask(const uint8_t* bytes, size_t size);
+// Any format stb_image reads (PNG, JPEG, BMP, ...), converted to RGB; `max_pixels` > 0 refuses larger
+// images (invalid_argument) before decoding them.
+result<rgb_image> image_decode_rgb(const uint8_t* bytes, size_t size, int64_t max_pixels = 0);
 result<heatmap> image_decode_heatmap(const uint8_t* bytes, size_t size);
 
 // 8-bit grey PNG, foreground 255.
