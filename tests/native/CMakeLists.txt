@@ -38,6 +38,9 @@ if(AFF_DEBIAN_PYTHON)
              COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_python_module.py ${CMAKE_BINARY_DIR}/python
                      $<TARGET_FILE_DIR:affordance>)
     set_tests_properties(python_module PROPERTIES LABELS integration)
+    add_test(NAME easyr1_adapter
+             COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_easyr1_adapter.py ${CMAKE_BINARY_DIR}/python)
+    set_tests_properties(easyr1_adapter PROPERTIES LABELS integration)
   else()
     message(STATUS "affordance_reward Python module not built: the python_module test is not registered")
   endif()
