@@ -35,6 +35,7 @@
 #include <string_view>
 #include <vector>
 
+#include "aff/dataset.h"
 #include "aff/mask.h"
 #include "aff/metrics.h"
 #include "aff/rle.h"
@@ -316,6 +317,7 @@ struct options {
     int pool_pairs = 16;             // pairs whose pixels the encode/decode figures cycle through
     double numpy_pairs_per_s = 0;    // bench/numpy_baseline.py's figure, 0 = not given
     std::string only;                // "", eval, overlap, encode, decode, string
+    std::string write_dataset;       // write the pairs as a dataset folder + predictions, then exit
 };
 
 void usage(FILE* f) {
@@ -327,7 +329,9 @@ void usage(FILE* f) {
                  "  --reps R    timed repetitions; best and median are printed (default 5)\n"
                  "  --pool P    pairs whose masks the encode/decode figures cycle through (default 16)\n"
                  "  --numpy-pairs-per-s X   bench/numpy_baseline.py's pairs/s, for the summary\n"
-                 "  --only SECTION          run one section (for profiling under callgrind)\n");
+                 "  --only SECTION          run one section (for profiling under callgrind)\n"
+                 "  --write-dataset DIR     write the pairs as DIR/samples.jsonl + DIR/pred.jsonl (format v1) and\n"
+                 "                          exit, to time `affordance eval` end to end\n");
 }
 
 bool parse_options(int argc, char** argv, options& o) {
@@ -368,6 +372,9 @@ bool parse_options(int argc, char** argv, options& o) {
                 std::fprintf(stderr, "bench_eval: bad value '%s' for --numpy-pairs-per-s\n", v);
                 return false;
             }
+        } else if (a == "--write-dataset") {
+            if (!(v = value("--write-dataset"))) return false;
+            o.write_dataset = v;
         } else if (a == "--only") {
             if (!(v = value("--only"))) return false;
             o.only = v;
@@ -496,6 +503,37 @@ int main(int argc, char** argv) {
                     "unrelated %d, empty %d\n",
                     mode_count[0], mode_count[1], mode_count[2], mode_count[3], mode_count[4], mode_count[5],
                     mode_count[6]);
+        if (!opt.write_dataset.empty()) {
+            // The pairs as a dataset folder + predictions file, for timing `affordance eval` end to end.
+            std::string samples, preds;
+            for (int i = 0; i < n; ++i) {
+                aff::sample sm;
+                sm.id = "pair" + std::to_string(i);
+                sm.image = "images/" + sm.id + ".png";  // never read: eval reads masks only
+                sm.width = kWidth;
+                sm.height = kHeight;
+                sm.gt_masks.push_back(aff::mask_ref{gt_rle[i], {}});
+                samples += aff::sample_to_json(sm) + "\n";
+                aff::prediction pd;
+                pd.id = sm.id;
+                pd.has_masks = true;
+                pd.masks.push_back(pr_rle[i]);
+                preds += aff::prediction_to_json(pd) + "\n";
+            }
+            auto put = [](const std::string& path, const std::string& text) {
+                FILE* f = std::fopen(path.c_str(), "wb");
+                bool ok = f && std::fwrite(text.data(), 1, text.size(), f) == text.size();
+                if (f) ok = std::fclose(f) == 0 && ok;
+                return ok;
+            };
+            if (!put(opt.write_dataset + "/samples.jsonl", samples) || !put(opt.write_dataset + "/pred.jsonl", preds)) {
+                std::fprintf(stderr, "bench_eval: cannot write into %s (does the folder exist?)\n", opt.write_dataset.c_str());
+                return 1;
+            }
+            std::printf("wrote %s/samples.jsonl (%.1f MB) and pred.jsonl (%.1f MB)\n", opt.write_dataset.c_str(),
+                        samples.size() / 1e6, preds.size() / 1e6);
+            return 0;
+        }
         // IoU spread (from the engine, checked above on the first pairs).
         int hist[10] = {};
         for (int i = 0; i < n; ++i) {
