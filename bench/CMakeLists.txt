@@ -22,3 +22,27 @@ endif()
 add_executable(bench_reward bench_reward.cpp)
 target_link_libraries(bench_reward PRIVATE aff_engine)
 target_compile_definitions(bench_reward PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
+
+# SAM / SAM 2 around ONNX Runtime: our pre/post-processing per call beside the (tiny) models' run time
+# and the embedding cache. Only with ONNX Runtime (cmake/onnxruntime.cmake); the models are written
+# by tools/gen_test_models.py (Debian's python3-onnx) into build/bench/sam_models.
+if(AFF_HAVE_ORT)
+  find_program(AFF_BENCH_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  set(aff_bench_models ${CMAKE_CURRENT_BINARY_DIR}/sam_models)
+  add_executable(bench_sam bench_sam.cpp)
+  target_link_libraries(bench_sam PRIVATE aff_native aff_onnxruntime)
+  target_compile_definitions(bench_sam PRIVATE AFF_BENCH_SAM_MODELS="${aff_bench_models}")
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(bench_sam PRIVATE -Wall -Wextra)
+  endif()
+  if(AFF_BENCH_PYTHON)
+    add_custom_command(OUTPUT ${aff_bench_models}/sam2_encoder.onnx ${aff_bench_models}/sam1_decoder.onnx
+                       COMMAND ${AFF_BENCH_PYTHON} ${CMAKE_SOURCE_DIR}/tools/gen_test_models.py ${aff_bench_models}
+                       DEPENDS ${CMAKE_SOURCE_DIR}/tools/gen_test_models.py
+                       COMMENT "Generating the SAM / SAM 2 benchmark models (tools/gen_test_models.py)")
+    add_custom_target(bench_sam_models DEPENDS ${aff_bench_models}/sam2_encoder.onnx ${aff_bench_models}/sam1_decoder.onnx)
+    add_dependencies(bench_sam bench_sam_models)
+  endif()
+else()
+  message(STATUS "ONNX Runtime not found (run tools/setup.sh): bench_sam is not built")
+endif()

@@ -19,7 +19,13 @@ add_library(aff_engine STATIC
   src/stb_impl.cpp
   src/word_vectors.cpp
   src/wordnet.cpp
+  src/matfile.cpp
+  src/sam.cpp
+  src/segmenter.cpp
+  src/polygon.cpp
 )
+# polygon.cpp reproduces pycocotools' rounding step by step: no fused multiply-add.
+set_source_files_properties(src/polygon.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(aff_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(aff_engine SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 target_compile_features(aff_engine PUBLIC cxx_std_20)

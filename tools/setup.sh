@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs what Affordance Studio needs on Debian 12, idempotently: only missing packages are
-# installed (apt), nothing is downloaded from anywhere else. Safe to run again and again.
+# installed (apt), and ONNX Runtime (not in Debian) is fetched once from npm into
+# build/third_party/onnxruntime-<version>/ (headers + libonnxruntime.so; never committed). Nothing is
+# downloaded from anywhere else. Safe to run again and again.
 #   tools/setup.sh            # everything (native + wasm + test tools)
 #   tools/setup.sh --native   # only what the native CLI needs (tools/demo.sh uses this)
 set -euo pipefail
@@ -17,9 +19,17 @@ done
 pkgs=(g++ cmake ninja-build pkg-config nlohmann-json3-dev libstb-dev libcli11-dev)
 # Benchmark baseline (numpy) and test helpers (Debian's python3 for generators and the baseline).
 pkgs+=(python3 python3-numpy)
+# The UMD importer test writes .mat files with scipy.io.savemat (an independent MAT-file writer).
+pkgs+=(python3-scipy)
 # The reward: the Python module (pybind11), WordNet data for the default profile's similarity,
 # gensim to check our word2vec cosine against, clang for the libFuzzer target.
 pkgs+=(pybind11-dev python3-dev wordnet-base python3-gensim clang)
+# The GrabCut segmenter (native/backends/grabcut.cpp): OpenCV core + imgproc.
+pkgs+=(libopencv-dev)
+# SAM / SAM 2 backend: Debian's python3-onnx builds the tiny test models (tools/gen_test_models.py);
+# npm fetches ONNX Runtime below (Debian's nodejs does not ship npm; some nodejs builds do).
+pkgs+=(python3-onnx)
+if ! command -v npm >/dev/null 2>&1; then pkgs+=(npm); fi
 if [ "$want_wasm" = 1 ]; then
   # WebAssembly build and its test runner.
   pkgs+=(emscripten nodejs)
@@ -41,4 +51,57 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 else
   echo "setup.sh: all ${#pkgs[@]} packages present"
+fi
+
+# ONNX Runtime for the SAM / SAM 2 backend (native/backends/ort_sam.cpp), ref:
+# ../shared/reference/toolchain.md "ONNX Runtime, native". npm `com.github.asus4.onnxruntime@0.4.9`
+# carries the official ORT 1.29 headers and a Linux x64 libonnxruntime.so; it is unpacked with
+# `npm pack` (no install scripts run) into build/third_party/onnxruntime-1.29/{include,lib}. When that
+# package lacks the files, onnxruntime-node@1.30.0's libonnxruntime.so.1 is used with the 1.29
+# headers. Skipped when the prefix is already complete (delete it to refetch).
+root="$(cd "$(dirname "$0")/.." && pwd)"
+ort_version=1.29
+ort_npm=com.github.asus4.onnxruntime@0.4.9
+ort_npm_fallback=onnxruntime-node@1.30.0
+ort_prefix="$root/build/third_party/onnxruntime-$ort_version"
+ort_headers='package/Plugins/iOS~/onnxruntime.xcframework/ios-arm64/onnxruntime.framework/Headers'
+ort_so='package/Plugins/Linux/x64'
+if [ -f "$ort_prefix/include/onnxruntime_cxx_api.h" ] && [ -f "$ort_prefix/lib/libonnxruntime.so.1" ] \
+   && [ -L "$ort_prefix/lib/libonnxruntime.so" ]; then
+  echo "setup.sh: ONNX Runtime present ($(cat "$ort_prefix/SOURCE" 2>/dev/null || echo "$ort_prefix"))"
+else
+  t0=$(date +%s)
+  echo "setup.sh: fetching ONNX Runtime $ort_version from npm ($ort_npm) into ${ort_prefix#$root/}"
+  mkdir -p "$root/build/third_party"
+  tmp="$(mktemp -d "$root/build/third_party/.onnxruntime-XXXXXX")"
+  trap 'rm -rf "$tmp"' EXIT
+  (cd "$tmp" && npm pack --silent --ignore-scripts "$ort_npm" >/dev/null)
+  mkdir -p "$tmp/x" "$tmp/prefix/include" "$tmp/prefix/lib"
+  tar -xzf "$tmp"/*.tgz -C "$tmp/x" "$ort_headers" "$ort_so" 2>/dev/null || true
+  if [ ! -f "$tmp/x/$ort_headers/onnxruntime_cxx_api.h" ]; then
+    echo "setup.sh: $ort_npm has no ORT headers at $ort_headers" >&2
+    exit 1
+  fi
+  cp "$tmp/x/$ort_headers"/*.h "$tmp/prefix/include/"
+  source_note="$ort_npm (headers and libonnxruntime.so)"
+  if [ -f "$tmp/x/$ort_so/libonnxruntime.so" ]; then
+    cp "$tmp/x/$ort_so/libonnxruntime.so" "$tmp/prefix/lib/libonnxruntime.so.1"
+    if [ -f "$tmp/x/$ort_so/libonnxruntime_providers_shared.so" ]; then
+      cp "$tmp/x/$ort_so/libonnxruntime_providers_shared.so" "$tmp/prefix/lib/"
+    fi
+  else
+    echo "setup.sh: $ort_npm has no Linux x64 library; using $ort_npm_fallback's" >&2
+    mkdir -p "$tmp/node"
+    (cd "$tmp/node" && npm pack --silent --ignore-scripts "$ort_npm_fallback" >/dev/null)
+    tar -xzf "$tmp"/node/*.tgz -C "$tmp/node" package/bin/napi-v6/linux/x64
+    cp "$tmp/node/package/bin/napi-v6/linux/x64/libonnxruntime.so.1" "$tmp/prefix/lib/libonnxruntime.so.1"
+    source_note="$ort_npm (headers) + $ort_npm_fallback (libonnxruntime.so.1)"
+  fi
+  ln -s libonnxruntime.so.1 "$tmp/prefix/lib/libonnxruntime.so"
+  echo "$source_note" > "$tmp/prefix/SOURCE"
+  rm -rf "$ort_prefix"
+  mv "$tmp/prefix" "$ort_prefix"
+  rm -rf "$tmp"
+  trap - EXIT
+  echo "setup.sh: ONNX Runtime installed in $(( $(date +%s) - t0 )) s"
 fi

@@ -9,5 +9,11 @@ namespace aff::cli {
 void eval_register(CLI::App& app, int& exit_code);
 void mask_register(CLI::App& app, int& exit_code);
 void reward_register(CLI::App& app, int& exit_code);
+void embed_register(CLI::App& app, int& exit_code);
+void segment_register(CLI::App& app, int& exit_code);
+void derive_register(CLI::App& app, int& exit_code);
+void validate_register(CLI::App& app, int& exit_code);
+void import_register(CLI::App& app, int& exit_code);
+void export_register(CLI::App& app, int& exit_code);
 
 }  // namespace aff::cli

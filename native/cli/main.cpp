@@ -12,6 +12,12 @@ int main(int argc, char** argv) {
     aff::cli::eval_register(app, exit_code);
     aff::cli::mask_register(app, exit_code);
     aff::cli::reward_register(app, exit_code);
+    aff::cli::embed_register(app, exit_code);
+    aff::cli::segment_register(app, exit_code);
+    aff::cli::derive_register(app, exit_code);
+    aff::cli::validate_register(app, exit_code);
+    aff::cli::import_register(app, exit_code);
+    aff::cli::export_register(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

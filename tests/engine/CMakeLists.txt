@@ -1,7 +1,7 @@
 # Engine unit tests: one executable per engine module, all linking aff_engine only. The same sources
 # run natively and as wasm under node; no test touches the filesystem except engine.response, which
 # reads the real model outputs in tests/fixtures (-sNODERAWFS=1 under wasm).
-set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity reward)
+set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity reward sam matfile polygon)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)

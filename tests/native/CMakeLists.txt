@@ -45,3 +45,75 @@ if(AFF_DEBIAN_PYTHON)
     message(STATUS "affordance_reward Python module not built: the python_module test is not registered")
   endif()
 endif()
+
+# `affordance import` (coco, masks) and `affordance export` (coco, png, easyr1, reasonaff) on fixtures the
+# test writes itself: hand-derived pycocotools polygon areas, holes as RLE, iscrowd counts, bad
+# annotations, round trips, and a timed 10,000-annotation import (test_import_export.py).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME import_export_cli
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_import_export.py $<TARGET_FILE_DIR:affordance>)
+  set_tests_properties(import_export_cli PROPERTIES LABELS integration)
+endif()
+
+# The ONNX Runtime SAM / SAM 2 backend (test_ort_sam.cpp) and `affordance embed` (test_embed_cli.py),
+# on tiny analytic models that tools/gen_test_models.py (Debian's python3-onnx) writes into the build
+# folder as a build step. Registered only when cmake/onnxruntime.cmake found ONNX Runtime.
+if(AFF_HAVE_ORT AND AFF_DEBIAN_PYTHON)
+  execute_process(COMMAND ${AFF_DEBIAN_PYTHON} -c "import onnx" RESULT_VARIABLE aff_onnx_rc OUTPUT_QUIET ERROR_QUIET)
+  if(aff_onnx_rc EQUAL 0)
+    set(AFF_SAM_MODELS ${CMAKE_CURRENT_BINARY_DIR}/sam_models)
+    set(aff_sam_model_files)
+    foreach(m sam1_encoder sam2_encoder sam1_decoder sam1_decoder_single sam1_decoder_lowres sam2_decoder
+              sam1_decoder_misnamed sam1_decoder_badshape sam2_decoder_misnamed sam2_decoder_badshape)
+      list(APPEND aff_sam_model_files ${AFF_SAM_MODELS}/${m}.onnx)
+    endforeach()
+    add_custom_command(OUTPUT ${aff_sam_model_files}
+                       COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_SOURCE_DIR}/tools/gen_test_models.py ${AFF_SAM_MODELS}
+                       DEPENDS ${CMAKE_SOURCE_DIR}/tools/gen_test_models.py
+                       COMMENT "Generating the SAM / SAM 2 test models (tools/gen_test_models.py)")
+    add_custom_target(sam_test_models ALL DEPENDS ${aff_sam_model_files})
+
+    add_executable(test_ort_sam test_ort_sam.cpp)
+    target_link_libraries(test_ort_sam PRIVATE aff_native)
+    target_include_directories(test_ort_sam PRIVATE ${CMAKE_SOURCE_DIR}/tests)
+    target_compile_definitions(test_ort_sam PRIVATE AFF_SAM_MODELS_DIR="${AFF_SAM_MODELS}"
+                               AFF_TEST_TMP_DIR="${CMAKE_CURRENT_BINARY_DIR}/ort_sam_tmp")
+    target_compile_options(test_ort_sam PRIVATE -Wall -Wextra)
+    add_dependencies(test_ort_sam sam_test_models)
+    add_test(NAME ort_sam COMMAND test_ort_sam)
+    set_tests_properties(ort_sam PROPERTIES LABELS integration)
+
+    add_test(NAME embed_cli
+             COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_embed_cli.py $<TARGET_FILE:affordance>
+                     ${AFF_SAM_MODELS} ${CMAKE_CURRENT_BINARY_DIR}/embed_cli_tmp)
+    set_tests_properties(embed_cli PROPERTIES LABELS integration)
+  else()
+    message(STATUS "python3-onnx is missing (run tools/setup.sh): the ort_sam and embed_cli tests are not registered")
+  endif()
+elseif(NOT AFF_HAVE_ORT)
+  message(STATUS "ONNX Runtime not found (run tools/setup.sh): the ort_sam and embed_cli tests are not registered")
+endif()
+
+# `affordance import --from instructpart|agd20k|umd`, `affordance derive` and `affordance validate` on
+# fixtures written in the documented layouts (test_importers.py; UMD .mat files by scipy and by hand),
+# and the Hugging Face (ReasonAff) converter's core on fake rows (test_hf_converter.py).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME importers_cli
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_importers.py $<TARGET_FILE_DIR:affordance>)
+  set_tests_properties(importers_cli PROPERTIES LABELS integration)
+  add_test(NAME hf_converter
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_hf_converter.py ${CMAKE_SOURCE_DIR}/tools
+                   $<TARGET_FILE_DIR:affordance>)
+  set_tests_properties(hf_converter PROPERTIES LABELS integration)
+endif()
+
+# `affordance segment` with GrabCut on the bundled sample and a drawn fixture (test_segment.py): output
+# structure, eval on the output, clipping, bad input, resume, and a floor on GrabCut's IoU with GT prompts;
+# with ONNX Runtime, also the SAM 2 path on the analytic test models (AFF_SAM_MODELS, set above when ONNX
+# Runtime and python3-onnx are present).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME segment_cli
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_segment.py $<TARGET_FILE_DIR:affordance> ${CMAKE_SOURCE_DIR}
+                   "${AFF_SAM_MODELS}")
+  set_tests_properties(segment_cli PROPERTIES LABELS integration)
+endif()

@@ -52,7 +52,7 @@ point sam_from_frame(const sam_frame& f, point frame_px);
 struct sam_prompt_input {
     std::vector<point> points;
     std::vector<int> labels;  // one per point: 1 positive, 0 negative
-    std::optional<box> box;
+    std::optional<aff::box> box;
 };
 
 enum class sam_padding { when_no_box, never, always };

@@ -24,7 +24,7 @@ namespace aff {
 struct seg_request {
     std::vector<point> points;     // original pixels
     std::vector<int> labels;       // 1 positive, 0 negative
-    std::optional<box> box;        // original pixels, inclusive
+    std::optional<aff::box> box;   // original pixels, inclusive
     const float* prev_low_res = nullptr;  // 256 x 256 logits of an earlier result, to refine
     int candidate = -1;            // -1: the best-scoring candidate; else that index
 };

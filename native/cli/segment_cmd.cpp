@@ -1,0 +1,797 @@
+// `affordance segment`: runs a segmenter (GrabCut, SAM, SAM 2) on the answer items of a predictions
+// file and writes the masks (docs/formats.md, "Segmented predictions"), so that `affordance eval`
+// scores the result directly.
+//
+// Flow: parse every input line first (bad lines fail the run, or are reported and left out with
+// --skip-bad); resume from OUT.partial when a killed run left one; group consecutive lines that share
+// an image (one decode and one set_image per group); segment the groups on worker threads (one
+// backend instance each, for GrabCut; one instance for SAM); commit the finished lines IN INPUT
+// ORDER to OUT.partial, each line written and fsync'ed as it completes; rename OUT.partial to OUT
+// at the end.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <thread>
+#include <unordered_map>
+
+#include "aff/dataset.h"
+#include "aff/image.h"
+#include "aff/response.h"
+#include "aff/rle.h"
+#include "aff/segmenter.h"
+#include "backends/segmenters.h"
+#include "cli/commands.h"
+#include "io/dataset_io.h"
+#include "io/files.h"
+
+namespace aff::cli {
+
+namespace {
+
+using ojson = nlohmann::ordered_json;
+
+struct segment_options {
+    std::string data, pred, spec, cache, out;
+    int threads = 0;
+    bool skip_bad = false, gt_prompts = false, restart = false, quiet = false, cuda = false;
+};
+
+void print_error(const error& e) {
+    std::fprintf(stderr, "error: %s\n", error_string(e).c_str());
+}
+
+error at_line(error e, const std::string& file, int64_t line) {
+    e.file = file;
+    e.line = line;
+    return e;
+}
+
+// One line of work: an input line (or, with --gt-prompts and no --pred, a dataset sample).
+struct work_line {
+    int64_t line_no = 0;  // 0: made from the dataset
+    ojson line;           // the input line, rewritten on output
+    prediction pred;      // parsed (without its masks)
+    bool has_items_key = false, has_coords_key = false;
+    coord_space items_space = coord_space::original;
+    size_t sample = 0;  // index into the dataset
+};
+
+// The result of one line: its output text (one JSON line, with '\n') and what to count.
+struct line_result {
+    std::string text;
+    int items = 0, segmented = 0, clipped = 0, fallbacks = 0;
+    bool no_answer = false, failed = false;
+    std::optional<error> fatal;  // an error that stops the run (without --skip-bad)
+};
+
+ojson json_number(double v) {
+    if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9.0e15) return ojson(int64_t(v));
+    return ojson(v);
+}
+
+ojson rle_json(const rle& r) {
+    ojson o;
+    o["size"] = {r.height, r.width};
+    o["counts"] = rle_to_string(r);
+    return o;
+}
+
+// An answer item (engine type) from a prediction's `items` entry.
+answer_item item_from_prediction(const prediction_item& it) {
+    answer_item a;
+    a.has_bbox = a.bbox_ok = it.bbox.has_value();
+    if (it.bbox) a.bbox = *it.bbox;
+    a.has_point = a.point_ok = it.point.has_value();
+    if (it.point) a.point = *it.point;
+    a.has_affordance = a.affordance_ok = !it.affordance.empty();
+    a.affordance = it.affordance;
+    return a;
+}
+
+// The item as written to OUT: mapped to original pixels (not clipped; `clipped` tells).
+ojson item_json(const answer_item& a, coord_space space, extent img) {
+    ojson o = ojson::object();
+    if (a.bbox_ok) {
+        box b = space == coord_space::model840 ? box_model_to_original(a.bbox, img) : a.bbox;
+        o["bbox_2d"] = {json_number(b.x1), json_number(b.y1), json_number(b.x2), json_number(b.y2)};
+    }
+    if (a.point_ok) {
+        point p = space == coord_space::model840 ? point_model_to_original(a.point, img) : a.point;
+        o["point_2d"] = {json_number(p.x), json_number(p.y)};
+    }
+    if (a.affordance_ok) o["affordance"] = a.affordance;
+    if (!a.extra_json.empty()) {
+        ojson extra = ojson::parse(a.extra_json, nullptr, false);
+        if (extra.is_object())
+            for (auto it = extra.begin(); it != extra.end(); ++it)
+                if (!o.contains(it.key())) o[it.key()] = it.value();
+    }
+    return o;
+}
+
+// Parses one predictions line. The masks are dropped (they are replaced) before the engine's
+// parser sees the line, so stale or broken input masks do not stop a re-segmentation.
+result<work_line> parse_line(std::string_view text, int64_t line_no) {
+    work_line w;
+    w.line_no = line_no;
+    w.line = ojson::parse(text, nullptr, false);
+    if (w.line.is_discarded()) {
+        result<prediction> p = prediction_parse(text);  // for the column of the syntax error
+        if (!p) return p.error();
+        return make_error(errc::parse_error, "not a JSON line");
+    }
+    if (!w.line.is_object()) return make_error(errc::wrong_type, "a prediction line must be a JSON object");
+    ojson copy = w.line;
+    copy.erase("masks");
+    result<prediction> p = prediction_parse(copy.dump());
+    if (!p) {
+        error e = p.error();
+        e.column = -1;  // the column would be of the re-serialised text
+        return e;
+    }
+    w.pred = std::move(p.value());
+    w.has_items_key = w.line.contains("items") && !w.line["items"].is_null();
+    w.has_coords_key = w.line.contains("coords") && !w.line["coords"].is_null();
+    w.items_space = w.pred.coords;
+    if (auto ic = w.line.find("items_coords"); ic != w.line.end() && !ic->is_null()) {
+        if (!ic->is_string())
+            return make_error(errc::wrong_type, "must be \"original\" or \"model840\"", "items_coords");
+        const std::string v = ic->get<std::string>();
+        if (v == "original")
+            w.items_space = coord_space::original;
+        else if (v == "model840")
+            w.items_space = coord_space::model840;
+        else
+            return make_error(errc::wrong_type,
+                              "unknown coordinate space '" + v + "': use original or model840",
+                              "items_coords");
+    }
+    return w;
+}
+
+// The worker's state: its backend and the image it holds.
+struct worker_state {
+    std::unique_ptr<image_segmenter> seg;
+    std::string image_key;
+    extent image_size;
+};
+
+struct run_context {
+    const segment_options* o = nullptr;
+    const native::dataset* ds = nullptr;
+    std::string seg_name;
+    const char* prompts = "answer";
+};
+
+// Segments one line; the worker's image is already set when `image_ok`.
+line_result segment_line(const run_context& ctx, worker_state& ws, const work_line& w,
+                         const std::optional<error>& image_error) {
+    const segment_options& o = *ctx.o;
+    const sample& s = ctx.ds->samples[w.sample];
+    const extent img{s.width, s.height};
+    line_result r;
+    std::vector<std::string> notes;
+    const std::string where =
+        w.line_no > 0 ? o.pred + ":" + std::to_string(w.line_no) : "sample '" + s.id + "'";
+
+    // The answer items and their space.
+    std::vector<answer_item> items;
+    coord_space space = coord_space::original;
+    if (o.gt_prompts) {
+        const size_t n = std::max(s.gt_boxes.size(), s.gt_points.size());
+        for (size_t i = 0; i < n; ++i) {
+            answer_item a;
+            if (i < s.gt_boxes.size()) {
+                a.has_bbox = a.bbox_ok = true;
+                a.bbox = s.gt_boxes[i];
+            }
+            if (i < s.gt_points.size()) {
+                a.has_point = a.point_ok = true;
+                a.point = s.gt_points[i];
+            }
+            if (!s.affordance.empty()) {
+                a.has_affordance = a.affordance_ok = true;
+                a.affordance = s.affordance;
+            }
+            items.push_back(std::move(a));
+        }
+        if (items.empty()) notes.push_back("the sample has no GT boxes or points: empty prediction");
+    } else if (w.has_items_key) {
+        for (const prediction_item& it : w.pred.items) items.push_back(item_from_prediction(it));
+        space = w.items_space;
+        if (items.empty()) notes.push_back("'items' is empty: empty prediction");
+    } else if (w.pred.response) {
+        response resp = response_parse(*w.pred.response);
+        space = w.has_coords_key ? w.pred.coords : coord_space::model840;
+        if (resp.answer.state == block_state::none) {
+            notes.push_back("no parseable answer: the response has no <answer> block; empty prediction");
+        } else if (!resp.parsed.json_ok) {
+            notes.push_back("no parseable answer: " + resp.parsed.diagnostic.message + "; empty prediction");
+        } else {
+            items = resp.parsed.items;
+            if (items.empty())
+                notes.push_back("no parseable answer: the answer holds no items; empty prediction");
+        }
+        r.no_answer = items.empty();
+    } else {
+        notes.push_back("the line has neither 'items' nor 'response': empty prediction");
+        r.no_answer = true;
+    }
+
+    ojson line = w.line;
+    for (const char* k : {"error", "segment_notes"}) line.erase(k);
+    ojson items_out = ojson::array(), item_masks = ojson::array(), scores = ojson::array(),
+          clipped = ojson::array();
+    std::vector<rle> parts;
+    std::optional<error> failure;
+    if (!items.empty() && image_error) failure = image_error;
+    for (size_t i = 0; i < items.size() && !failure; ++i) {
+        const answer_item& a = items[i];
+        items_out.push_back(item_json(a, space, img));
+        bool was_clipped = false;
+        std::optional<seg_request> req = seg_request_from_item(a, space, img, &was_clipped);
+        ++r.items;
+        if (!req) {
+            item_masks.push_back(rle_json(rle_empty(img.height, img.width)));
+            scores.push_back({{"candidates", ojson::array()}, {"chosen", -1}});
+            clipped.push_back(false);
+            notes.push_back("item " + std::to_string(i) +
+                            ": no valid bbox_2d or point_2d: not segmented (empty mask)");
+            continue;
+        }
+        if (const box& b = *req->box;
+            !std::isfinite(b.x1 + b.y1 + b.x2 + b.y2 + req->points[0].x + req->points[0].y) || b.x1 > b.x2 ||
+            b.y1 > b.y2) {
+            item_masks.push_back(rle_json(rle_empty(img.height, img.width)));
+            scores.push_back({{"candidates", ojson::array()}, {"chosen", -1}});
+            clipped.push_back(was_clipped);
+            notes.push_back("item " + std::to_string(i) +
+                            ": inverted box (x1 > x2 or y1 > y2) or a non-finite coordinate: " +
+                            "not segmented (empty mask)");
+            continue;
+        }
+        result<seg_result> sr = ws.seg->segment(*req);
+        if (!sr) {
+            failure = sr.error();
+            break;
+        }
+        ++r.segmented;
+        if (was_clipped) {
+            ++r.clipped;
+            notes.push_back("item " + std::to_string(i) + ": the prompt lay partly outside the " +
+                            std::to_string(img.width) + "x" + std::to_string(img.height) +
+                            " image and was clipped into it");
+        }
+        const std::string seg_note = native::segmenter_last_note(*ws.seg);
+        if (!seg_note.empty()) {
+            ++r.fallbacks;
+            notes.push_back("item " + std::to_string(i) + ": " + seg_note);
+        }
+        if (sr->m.size() != img) {
+            failure = make_error(errc::size_mismatch,
+                                 "the segmenter returned a " + std::to_string(sr->m.width()) + "x" +
+                                     std::to_string(sr->m.height()) + " mask for a " +
+                                     std::to_string(img.width) + "x" + std::to_string(img.height) + " image");
+            break;
+        }
+        rle m = rle_encode(sr->m.view());
+        item_masks.push_back(rle_json(m));
+        ojson cand = ojson::array();
+        for (float v : sr->scores) cand.push_back(double(v));
+        scores.push_back({{"candidates", cand}, {"chosen", sr->chosen}});
+        clipped.push_back(was_clipped);
+        parts.push_back(std::move(m));
+    }
+
+    if (failure) {
+        error e = *failure;
+        if (e.file.empty() && w.line_no > 0)
+            e = at_line(e, o.pred, w.line_no);
+        else if (w.line_no > 0)
+            e.message = "(" + where + ") " + e.message;
+        if (!o.skip_bad) {
+            r.fatal = e;
+            return r;
+        }
+        // With --skip-bad the line is kept as an empty prediction that names its error.
+        r.failed = true;
+        line["items"] = ojson::array();
+        line["items_coords"] = "original";
+        line["item_masks"] = ojson::array();
+        line["masks"] = ojson::array();
+        line["scores"] = ojson::array();
+        line["segmenter"] = ctx.seg_name;
+        line["prompts"] = ctx.prompts;
+        line["clipped"] = ojson::array();
+        line["error"] = {{"code", errc_name(e.code)}, {"message", error_string(e)}};
+        r.text = line.dump() + "\n";
+        std::fprintf(stderr, "skipped: %s\n", error_string(e).c_str());
+        return r;
+    }
+
+    ojson masks = ojson::array();
+    if (!parts.empty()) {
+        result<rle> u = rle_merge(parts);
+        assert(u.has_value());  // the parts have the image's size, checked above
+        masks.push_back(rle_json(*u));
+    }
+    line["items"] = items_out;
+    line["items_coords"] = "original";
+    line["item_masks"] = item_masks;
+    line["masks"] = masks;
+    line["scores"] = scores;
+    line["segmenter"] = ctx.seg_name;
+    line["prompts"] = ctx.prompts;
+    line["clipped"] = clipped;
+    if (!notes.empty()) line["segment_notes"] = notes;
+    r.text = line.dump() + "\n";
+    return r;
+}
+
+// Reads the image of a sample, decodes it, checks its size and gives it to the backend.
+std::optional<error> prepare_image(const run_context& ctx, worker_state& ws, const work_line& w) {
+    const sample& s = ctx.ds->samples[w.sample];
+    const std::string path = native::path_join(ctx.ds->dir, s.image);
+    if (ws.image_key == path) return std::nullopt;
+    ws.image_key.clear();
+    const std::string where = w.line_no > 0 ? " (" + ctx.o->pred + ":" + std::to_string(w.line_no) + ")" : "";
+    result<std::string> bytes = native::file_read(path);
+    if (!bytes) {
+        error e = bytes.error();
+        e.message = "the image of sample '" + s.id + "'" + where + " cannot be read: " + e.message +
+                    "; check the sample's 'image' path (relative to --data)";
+        return e;
+    }
+    result<rgb_image> im =
+        image_decode_rgb(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(), 400'000'000);
+    if (!im) {
+        error e = im.error();
+        e.file = path;
+        e.line = 0;
+        e.message = "the image of sample '" + s.id + "'" + where + " cannot be decoded: " + e.message;
+        return e;
+    }
+    if (im->width != s.width || im->height != s.height) {
+        error e = make_error(errc::size_mismatch,
+                             "the image of sample '" + s.id + "'" + where + " is " +
+                                 std::to_string(im->width) + "x" + std::to_string(im->height) +
+                                 " but the sample says " + std::to_string(s.width) + "x" +
+                                 std::to_string(s.height) + ": fix its width/height in samples.jsonl");
+        e.file = path;
+        return e;
+    }
+    status st = ws.seg->set_image(im->pixels.data(), im->width, im->height, path);
+    if (!st) {
+        error e = st.error();
+        if (e.file.empty()) e.file = path;
+        return e;
+    }
+    ws.image_key = path;
+    ws.image_size = {im->width, im->height};
+    return std::nullopt;
+}
+
+// The partial output: lines committed so far, appended and fsync'ed one by one.
+class partial_file {
+  public:
+    ~partial_file() {
+        if (fd_ >= 0) ::close(fd_);
+    }
+    status open(const std::string& path, int64_t keep_bytes) {
+        path_ = path;
+        fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+        if (fd_ < 0) return sys_error("cannot create");
+        if (::ftruncate(fd_, off_t(keep_bytes)) != 0 || ::lseek(fd_, off_t(keep_bytes), SEEK_SET) < 0)
+            return sys_error("cannot truncate");
+        return ok();
+    }
+    status append(std::string_view text) {
+        const char* p = text.data();
+        size_t left = text.size();
+        while (left > 0) {
+            ssize_t n = ::write(fd_, p, left);
+            if (n < 0) {
+                if (errno == EINTR) continue;
+                return sys_error("write failed");
+            }
+            p += n;
+            left -= size_t(n);
+        }
+        if (::fsync(fd_) != 0) return sys_error("fsync failed");
+        return ok();
+    }
+    // fsync, close, rename into place, fsync the folder.
+    status finish(const std::string& out) {
+        if (::fsync(fd_) != 0) return sys_error("fsync failed");
+        ::close(fd_);
+        fd_ = -1;
+        if (std::rename(path_.c_str(), out.c_str()) != 0) {
+            error e = make_error(errc::io_error, std::string("cannot rename ") + path_ +
+                                                     " into place: " + std::strerror(errno));
+            e.file = out;
+            return e;
+        }
+        std::string dir = std::filesystem::path(out).parent_path().string();
+        if (dir.empty()) dir = ".";
+        int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+        if (dfd >= 0) {
+            ::fsync(dfd);
+            ::close(dfd);
+        }
+        return ok();
+    }
+
+  private:
+    error sys_error(const char* what) const {
+        error e = make_error(errc::io_error, std::string(what) + ": " + std::strerror(errno));
+        e.file = path_;
+        return e;
+    }
+    std::string path_;
+    int fd_ = -1;
+};
+
+// The fields `segment` writes (over any the input had).
+bool is_output_field(const std::string& k) {
+    for (const char* f : {"masks", "items", "items_coords", "item_masks", "scores", "segmenter", "prompts",
+                          "clipped", "segment_notes", "error"})
+        if (k == f) return true;
+    return false;
+}
+
+// How many leading lines of an earlier run's OUT.partial can be kept: each must be a complete
+// (newline-terminated) JSON line for the same id, segmenter and prompts as the work line at its
+// position, and carry that input line's other fields unchanged. A torn last line is dropped. Returns the
+// count and the bytes they take.
+result<std::pair<size_t, int64_t>> resume_prefix(const std::string& path, const std::vector<work_line>& work,
+                                                 const run_context& ctx) {
+    result<std::string> text = native::file_read(path);
+    if (!text) return text.error();
+    size_t done = 0, pos = 0;
+    while (pos < text->size()) {
+        const size_t nl = text->find('\n', pos);
+        if (nl == std::string::npos) break;  // torn: the run was killed mid-write
+        const std::string_view l(text->data() + pos, nl - pos);
+        ojson j = ojson::parse(l, nullptr, false);
+        if (j.is_discarded() || !j.is_object()) break;
+        auto mismatch = [&](const std::string& what) {
+            error e = make_error(errc::invalid_argument,
+                                 "line " + std::to_string(done + 1) + " of this unfinished output " + what +
+                                     ": it was written by another run; pass --restart to discard it, or "
+                                     "rerun with that run's options");
+            e.file = path;
+            return e;
+        };
+        if (done >= work.size()) return mismatch("has more lines than the input");
+        const ojson& id = j.contains("id") ? j["id"] : ojson();
+        const std::string id_text = id.is_string() ? id.get<std::string>() : id.dump();
+        if (id_text != work[done].pred.id)
+            return mismatch("is for id '" + id_text + "', not '" + work[done].pred.id + "'");
+        if (j.value("segmenter", std::string()) != ctx.seg_name)
+            return mismatch("was segmented with '" + j.value("segmenter", std::string()) + "', not '" +
+                            ctx.seg_name + "'");
+        if (j.value("prompts", std::string()) != ctx.prompts)
+            return mismatch("used prompts '" + j.value("prompts", std::string()) + "', not '" + ctx.prompts +
+                            "'");
+        for (auto it = work[done].line.begin(); it != work[done].line.end(); ++it) {
+            if (is_output_field(it.key())) continue;
+            if (!j.contains(it.key()) || j[it.key()] != it.value())
+                return mismatch("differs from its input line in field '" + it.key() + "'");
+        }
+        ++done;
+        pos = nl + 1;
+    }
+    return std::make_pair(done, int64_t(pos));
+}
+
+int run_segment(const segment_options& o) {
+    const auto t0 = std::chrono::steady_clock::now();
+    result<native::segmenter_spec> spec = native::segmenter_spec_parse(o.spec);
+    if (!spec) {
+        print_error(spec.error());
+        return 2;
+    }
+    if (o.pred.empty() && !o.gt_prompts) {
+        std::fprintf(stderr, "error: --pred is required (it may be left out only with --gt-prompts)\n");
+        return 2;
+    }
+    if (!o.cache.empty() && spec->kind == native::segmenter_kind::grabcut)
+        std::fprintf(stderr, "note: --cache is ignored: GrabCut has no image embeddings to cache\n");
+
+    native::load_options lo;
+    lo.skip_bad = o.skip_bad;
+    result<native::dataset> ds = native::dataset_load(o.data, lo);
+    if (!ds) {
+        print_error(ds.error());
+        std::fprintf(stderr, "fix the line, or pass --skip-bad to report bad lines and go on\n");
+        return 1;
+    }
+    for (const error& e : ds->report.problems) std::fprintf(stderr, "skipped: %s\n", error_string(e).c_str());
+
+    // 1. Every input line, parsed and checked before any work.
+    std::vector<work_line> work;
+    int64_t skipped_lines = 0;
+    if (!o.pred.empty()) {
+        result<std::string> text = native::file_read(o.pred);
+        if (!text) {
+            print_error(text.error());
+            return 1;
+        }
+        std::unordered_map<std::string, int64_t> seen;
+        std::optional<error> failure;
+        native::for_each_line(*text, [&](int64_t n, std::string_view l) {
+            result<work_line> w = parse_line(l, n);
+            std::optional<error> bad;
+            if (!w) {
+                bad = at_line(w.error(), o.pred, n);
+            } else if (auto it = ds->index.find(w->pred.id); it == ds->index.end()) {
+                bad = at_line(make_error(errc::unknown_id,
+                                         "sample id '" + w->pred.id + "' is not in the dataset " + o.data +
+                                             " (wrong --data?)",
+                                         "id"),
+                              o.pred, n);
+            } else if (auto d = seen.find(w->pred.id); d != seen.end()) {
+                bad = at_line(
+                    make_error(errc::duplicate_id,
+                               "id '" + w->pred.id + "' was already given on line " +
+                                   std::to_string(d->second) + " (the first one is kept with --skip-bad)",
+                               "id"),
+                    o.pred, n);
+            } else {
+                w->sample = it->second;
+                seen.emplace(w->pred.id, n);
+                work.push_back(std::move(w.value()));
+                return true;
+            }
+            if (!o.skip_bad) {
+                failure = bad;
+                return false;
+            }
+            std::fprintf(stderr, "skipped: %s\n", error_string(*bad).c_str());
+            ++skipped_lines;
+            return true;
+        });
+        if (failure) {
+            print_error(*failure);
+            std::fprintf(stderr,
+                         "fix the line, or pass --skip-bad to report bad lines and go on (they are left out "
+                         "of the output)\n");
+            return 1;
+        }
+    } else {  // --gt-prompts over the whole dataset
+        for (size_t i = 0; i < ds->samples.size(); ++i) {
+            work_line w;
+            w.line["id"] = ds->samples[i].id;
+            w.pred.id = ds->samples[i].id;
+            w.sample = i;
+            work.push_back(std::move(w));
+        }
+    }
+
+    // 2. The backends.
+    native::segmenter_options so;
+    so.cache_dir = o.cache;
+    so.cuda = o.cuda;
+    const bool parallel = native::segmenter_parallel_instances(*spec);
+    const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
+    unsigned n_workers = parallel ? (o.threads > 0 ? unsigned(o.threads) : hw) : 1;
+    if (!parallel) so.threads = o.threads;
+    std::vector<worker_state> workers;
+    {
+        result<std::unique_ptr<image_segmenter>> first = native::segmenter_create(*spec, so);
+        if (!first) {
+            print_error(first.error());
+            return first.error().code == errc::invalid_argument ? 2 : 1;
+        }
+        workers.emplace_back();
+        workers.back().seg = std::move(first.value());
+    }
+    run_context ctx;
+    ctx.o = &o;
+    ctx.ds = &ds.value();
+    ctx.seg_name = workers[0].seg->name();
+    ctx.prompts = o.gt_prompts ? "gt" : "answer";
+
+    // 3. Resume.
+    const std::string partial_path = o.out + ".partial";
+    {
+        const std::string dir = std::filesystem::path(o.out).parent_path().string();
+        if (!dir.empty() && !native::dir_exists(dir)) {
+            status md = native::make_dirs(dir);
+            if (!md) {
+                print_error(md.error());
+                return 1;
+            }
+        }
+    }
+    size_t start = 0;
+    int64_t keep_bytes = 0;
+    if (!o.restart && native::file_exists(partial_path)) {
+        result<std::pair<size_t, int64_t>> rp = resume_prefix(partial_path, work, ctx);
+        if (!rp) {
+            print_error(rp.error());
+            return 1;
+        }
+        start = rp->first;
+        keep_bytes = rp->second;
+        std::fprintf(stderr, "resuming: %zu of %zu lines are already in %s\n", start, work.size(),
+                     partial_path.c_str());
+    }
+    partial_file partial;
+    if (status st = partial.open(partial_path, keep_bytes); !st) {
+        print_error(st.error());
+        return 1;
+    }
+
+    // 4. Groups of consecutive lines on one image.
+    std::vector<std::pair<size_t, size_t>> groups;  // [begin, end) into work
+    for (size_t i = start; i < work.size();) {
+        size_t j = i + 1;
+        const std::string& im = ds->samples[work[i].sample].image;
+        while (j < work.size() && ds->samples[work[j].sample].image == im) ++j;
+        groups.emplace_back(i, j);
+        i = j;
+    }
+    n_workers = unsigned(std::min<size_t>(n_workers, std::max<size_t>(1, groups.size())));
+    while (workers.size() < n_workers) {
+        result<std::unique_ptr<image_segmenter>> s = native::segmenter_create(*spec, so);
+        if (!s) {
+            print_error(s.error());
+            return 1;
+        }
+        workers.emplace_back();
+        workers.back().seg = std::move(s.value());
+    }
+
+    // 5. Workers segment groups; this thread commits them in order.
+    std::vector<std::optional<std::vector<line_result>>> done(groups.size());
+    std::mutex mu;
+    std::condition_variable cv;
+    std::atomic<size_t> next{0};
+    std::atomic<bool> stop{false};
+    auto worker_fn = [&](worker_state& ws) {
+        for (size_t g; !stop && (g = next.fetch_add(1)) < groups.size();) {
+            std::vector<line_result> res;
+            bool fatal = false;
+            for (size_t i = groups[g].first; i < groups[g].second && !fatal; ++i) {
+                std::optional<error> img_err = prepare_image(ctx, ws, work[i]);
+                res.push_back(segment_line(ctx, ws, work[i], img_err));
+                fatal = res.back().fatal.has_value();
+            }
+            if (fatal) stop = true;
+            {
+                std::lock_guard<std::mutex> lk(mu);
+                done[g] = std::move(res);
+            }
+            cv.notify_all();
+        }
+    };
+    std::vector<std::thread> pool;
+    for (size_t k = 1; k < workers.size(); ++k) pool.emplace_back(worker_fn, std::ref(workers[k]));
+    std::thread own(worker_fn, std::ref(workers[0]));  // this thread commits while worker 0 runs
+
+    const bool tty = ::isatty(2) != 0;
+    const size_t total = work.size();
+    size_t committed = start;
+    int64_t n_items = 0, n_segmented = 0, n_clipped = 0, n_no_answer = 0, n_failed = 0, n_fallbacks = 0;
+    std::optional<error> fatal;
+    auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(10);
+    const auto t_work = std::chrono::steady_clock::now();
+    auto progress = [&](bool final_line) {
+        const auto now = std::chrono::steady_clock::now();
+        if (o.quiet || (!final_line && now - last_print < std::chrono::milliseconds(tty ? 200 : 2000)))
+            return;
+        last_print = now;
+        const double secs = std::chrono::duration<double>(now - t_work).count();
+        const double rate = secs > 0 ? double(committed - start) / secs : 0.0;
+        const double eta = rate > 0 ? double(total - committed) / rate : 0.0;
+        std::fprintf(stderr, "%ssegment: %zu/%zu lines (%.0f%%), %.1f lines/s, ETA %.0f s%s", tty ? "\r" : "",
+                     committed, total, total ? 100.0 * double(committed) / double(total) : 100.0, rate, eta,
+                     tty && !final_line ? "" : "\n");
+        std::fflush(stderr);
+    };
+    for (size_t g = 0; g < groups.size() && !fatal; ++g) {
+        std::vector<line_result> res;
+        {
+            std::unique_lock<std::mutex> lk(mu);
+            cv.wait(lk, [&] { return done[g].has_value(); });
+            res = std::move(*done[g]);
+            done[g].reset();
+        }
+        for (line_result& r : res) {
+            if (r.fatal) {
+                fatal = r.fatal;
+                break;
+            }
+            if (status st = partial.append(r.text); !st) {
+                fatal = st.error();
+                break;
+            }
+            ++committed;
+            n_items += r.items;
+            n_segmented += r.segmented;
+            n_clipped += r.clipped;
+            n_fallbacks += r.fallbacks;
+            n_no_answer += r.no_answer;
+            n_failed += r.failed;
+        }
+        if (fatal) stop = true;
+        progress(false);
+    }
+    own.join();
+    for (std::thread& t : pool) t.join();
+    if (fatal) {
+        if (tty && !o.quiet) std::fprintf(stderr, "\n");
+        print_error(*fatal);
+        std::fprintf(stderr,
+                     "%zu line(s) are kept in %s: rerun to resume from there (add --skip-bad to write "
+                     "failing samples as "
+                     "empty predictions with an 'error' field)\n",
+                     committed, partial_path.c_str());
+        return 1;
+    }
+    progress(true);
+    if (status st = partial.finish(o.out); !st) {
+        print_error(st.error());
+        return 1;
+    }
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::fprintf(stderr,
+                 "affordance segment: %zu lines -> %s (segmenter %s, prompts %s, %u worker%s) in %.2f s\n"
+                 "  items %lld, segmented %lld, clipped %lld, backend fallbacks %lld; no parseable answer "
+                 "%lld; failed samples %lld; "
+                 "skipped input lines %lld%s\n",
+                 total, o.out.c_str(), ctx.seg_name.c_str(), ctx.prompts, unsigned(workers.size()),
+                 workers.size() == 1 ? "" : "s", secs, (long long)n_items, (long long)n_segmented,
+                 (long long)n_clipped, (long long)n_fallbacks, (long long)n_no_answer, (long long)n_failed,
+                 (long long)skipped_lines,
+                 start ? (" (resumed after " + std::to_string(start) + ")").c_str() : "");
+    return 0;
+}
+
+}  // namespace
+
+void segment_register(CLI::App& app, int& exit_code) {
+    auto o = std::make_shared<segment_options>();
+    CLI::App* c = app.add_subcommand(
+        "segment",
+        "Segment the answer items of a predictions file (GrabCut, SAM, SAM 2) into masks that eval scores");
+    c->add_option("--data", o->data, "Dataset folder (with samples.jsonl; images are relative to it)")
+        ->required();
+    c->add_option("--pred", o->pred,
+                  "Predictions JSONL: id plus items or a response (format v1); optional with --gt-prompts");
+    c->add_option("--segmenter", o->spec, std::string("Backend: ") + native::segmenter_spec_forms)
+        ->required();
+    c->add_option("--cache", o->cache, "SAM: folder for cached image embeddings");
+    c->add_option("--out", o->out,
+                  "JSONL to write: each line plus items, item_masks, masks, scores, segmenter, clipped")
+        ->required();
+    c->add_option("--threads", o->threads,
+                  "GrabCut: worker threads (default: all cores); SAM: ONNX Runtime threads");
+    c->add_flag("--skip-bad", o->skip_bad,
+                "Report bad input lines and leave them out, and write samples whose image fails as empty "
+                "predictions with 'error'");
+    c->add_flag("--gt-prompts", o->gt_prompts,
+                "Prompt with the dataset's GT boxes and points instead of the predictions (checks the "
+                "segmenter; without --pred: every sample)");
+    c->add_flag("--restart", o->restart,
+                "Discard OUT.partial left by an unfinished run instead of resuming from it");
+    c->add_flag("--cuda", o->cuda, "SAM: use ONNX Runtime's CUDA execution provider when it has one");
+    c->add_flag("--quiet", o->quiet, "No progress lines");
+    c->callback([o, &exit_code] { exit_code = run_segment(*o); });
+}
+
+}  // namespace aff::cli
