@@ -90,13 +90,19 @@ bool bench_contract(aff::sam_contract c, const std::string& dir, const char* enc
     std::printf("  %-46s %11s  %11s\n", "per call", "best", "median");
 
     // Our pre-processing.
-    const aff::sam_encoder_input kind = sam1 ? aff::sam_encoder_input::sam1_hwc : aff::sam_encoder_input::sam2_nchw;
+    const aff::sam_encoder_input kind =
+        sam1 ? aff::sam_encoder_input::sam1_hwc : aff::sam_encoder_input::sam2_nchw;
     size_t sink = 0;
     row(sam1 ? "sam_encoder_tensor (sam1_hwc: resize)" : "sam_encoder_tensor (sam2_nchw: stretch+norm)",
         time_it(reps, [&] { sink += aff::sam_encoder_tensor(f, rgb.data(), kind).data.size(); }), "ours");
     if (sam1)
         row("sam_encoder_tensor (sam1_nchw: resize+norm+pad)",
-            time_it(reps, [&] { sink += aff::sam_encoder_tensor(f, rgb.data(), aff::sam_encoder_input::sam1_nchw).data.size(); }),
+            time_it(
+                reps,
+                [&] {
+                    sink +=
+                        aff::sam_encoder_tensor(f, rgb.data(), aff::sam_encoder_input::sam1_nchw).data.size();
+                }),
             "ours");
 
     aff::native::ort_sam_options opt;
@@ -104,9 +110,8 @@ bool bench_contract(aff::sam_contract c, const std::string& dir, const char* enc
     auto seg = aff::native::ort_sam_create(c, dir + "/" + enc, dir + "/" + dec, opt);
     if (!seg) return fail("ort_sam_create", seg.error());
     bool ok_all = true;
-    row("set_image (pre-processing + encoder run)", time_it(reps, [&] {
-            ok_all = ok_all && (*seg)->set_image(rgb.data(), kW, kH, "").has_value();
-        }),
+    row("set_image (pre-processing + encoder run)",
+        time_it(reps, [&] { ok_all = ok_all && (*seg)->set_image(rgb.data(), kW, kH, "").has_value(); }),
         "tiny model: mostly ORT overhead");
     if (!ok_all) return fail("set_image", aff::make_error(aff::errc::unsupported, "failed"));
 
@@ -115,10 +120,12 @@ bool bench_contract(aff::sam_contract c, const std::string& dir, const char* enc
     in.points = {{960, 540}};
     in.labels = {1};
     in.box = aff::box{400, 200, 1500, 900};
-    row("sam_prompt_encode (1 click + box)", time_it(reps, [&] {
-            auto p = aff::sam_prompt_encode(f, in, aff::sam_prompt_defaults(c));
-            sink += size_t(p->count());
-        }),
+    row("sam_prompt_encode (1 click + box)",
+        time_it(reps,
+                [&] {
+                    auto p = aff::sam_prompt_encode(f, in, aff::sam_prompt_defaults(c));
+                    sink += size_t(p->count());
+                }),
         "ours");
 
     // The decoder through the backend (prompt + ORT run + post-processing + copies).
@@ -128,19 +135,21 @@ bool bench_contract(aff::sam_contract c, const std::string& dir, const char* enc
     req.box = in.box;
     aff::result<aff::seg_result> last = aff::make_error(aff::errc::unsupported, "not run");
     row("segment (prompt + decoder run + mask)", time_it(reps, [&] { last = (*seg)->segment(req); }),
-        !sam1 ? "tiny model: mostly ORT overhead"
+        !sam1                        ? "tiny model: mostly ORT overhead"
         : std::strstr(dec, "lowres") ? "tiny model; mask by sam_low_res_to_mask"
                                      : "tiny model; the graph resizes 4 candidates to H x W");
     if (!last) return fail("segment", last.error());
 
     // Our post-processing on the decoder's logits.
     const std::vector<float> low = last->low_res;
-    row("sam_low_res_to_mask (256 -> 1920 x 1080)", time_it(reps, [&] { sink += size_t(aff::sam_low_res_to_mask(f, low.data()).width()); }),
+    row("sam_low_res_to_mask (256 -> 1920 x 1080)",
+        time_it(reps, [&] { sink += size_t(aff::sam_low_res_to_mask(f, low.data()).width()); }),
         sam1 ? "ours (two bilinear stages, composed)" : "ours (one bilinear stage)");
     if (sam1) {
         std::vector<float> full(size_t(kW) * kH);
         for (size_t i = 0; i < full.size(); ++i) full[i] = float(int(i % 7) - 3);
-        row("sam_logits_to_mask (full-res threshold)", time_it(reps, [&] { sink += size_t(aff::sam_logits_to_mask(full.data(), kW, kH).width()); }),
+        row("sam_logits_to_mask (full-res threshold)",
+            time_it(reps, [&] { sink += size_t(aff::sam_logits_to_mask(full.data(), kW, kH).width()); }),
             "ours");
     }
 
@@ -149,10 +158,14 @@ bool bench_contract(aff::sam_contract c, const std::string& dir, const char* enc
     if (!encoder) return fail("ort_sam_encoder_create", encoder.error());
     auto emb = (*encoder)->encode(rgb.data(), kW, kH);
     if (!emb) return fail("encode", emb.error());
-    const std::string tmp = (std::filesystem::temp_directory_path() / ("bench_sam_" + std::to_string(::getpid()) + ".emb")).string();
-    row("embed_write (atomic, fsync)", time_it(reps, [&] { ok_all = ok_all && aff::native::embed_write(tmp, *emb).has_value(); }),
+    const std::string tmp =
+        (std::filesystem::temp_directory_path() / ("bench_sam_" + std::to_string(::getpid()) + ".emb"))
+            .string();
+    row("embed_write (atomic, fsync)",
+        time_it(reps, [&] { ok_all = ok_all && aff::native::embed_write(tmp, *emb).has_value(); }),
         sam1 ? "4 MiB" : "16 MiB");
-    row("embed_read (read + checksum + copy)", time_it(reps, [&] { ok_all = ok_all && aff::native::embed_read(tmp).has_value(); }),
+    row("embed_read (read + checksum + copy)",
+        time_it(reps, [&] { ok_all = ok_all && aff::native::embed_read(tmp).has_value(); }),
         sam1 ? "4 MiB" : "16 MiB");
     std::filesystem::remove(tmp);
     if (sink == 42) std::printf(" ");  // keep the results alive
@@ -177,12 +190,19 @@ int main(int argc, char** argv) {
             return 2;
         }
     }
-    std::printf("bench_sam: ONNX Runtime %s, models %s, intra-op threads %s\n", OrtGetApiBase()->GetVersionString(), dir.c_str(),
+    std::printf("bench_sam: ONNX Runtime %s, models %s, intra-op threads %s\n",
+                OrtGetApiBase()->GetVersionString(), dir.c_str(),
                 threads > 0 ? std::to_string(threads).c_str() : "default");
-    bool ok = bench_contract(aff::sam_contract::sam2, dir, "sam2_encoder.onnx", "sam2_decoder.onnx", reps, threads);
-    ok = bench_contract(aff::sam_contract::sam1, dir, "sam1_encoder.onnx", "sam1_decoder.onnx", reps, threads) && ok;
-    ok = bench_contract(aff::sam_contract::sam1, dir, "sam1_encoder.onnx", "sam1_decoder_lowres.onnx", reps, threads) && ok;
-    std::printf("\nThe model rows time tools/gen_test_models.py's tiny graphs: ONNX Runtime overhead, not SAM. Real\n"
-                "models: encoder ~0.15 s (ViT-H, A100) to seconds (CPU); decoder ~20 ms (CPU).\n");
+    bool ok =
+        bench_contract(aff::sam_contract::sam2, dir, "sam2_encoder.onnx", "sam2_decoder.onnx", reps, threads);
+    ok = bench_contract(aff::sam_contract::sam1, dir, "sam1_encoder.onnx", "sam1_decoder.onnx", reps,
+                        threads) &&
+         ok;
+    ok = bench_contract(aff::sam_contract::sam1, dir, "sam1_encoder.onnx", "sam1_decoder_lowres.onnx", reps,
+                        threads) &&
+         ok;
+    std::printf(
+        "\nThe model rows time tools/gen_test_models.py's tiny graphs: ONNX Runtime overhead, not SAM. Real\n"
+        "models: encoder ~0.15 s (ViT-H, A100) to seconds (CPU); decoder ~20 ms (CPU).\n");
     return ok ? 0 : 1;
 }

@@ -30,7 +30,9 @@
 
 namespace aff::native {
 
-bool ort_available() { return true; }
+bool ort_available() {
+    return true;
+}
 
 namespace {
 
@@ -42,6 +44,13 @@ Ort::Env& ort_env() {
 std::string base_name(const std::string& path) {
     const size_t slash = path.find_last_of('/');
     return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+std::string one_line(std::string s) {
+    for (char& c : s)
+        if (c == '\n' || c == '\r') c = ' ';
+    while (!s.empty() && s.back() == ' ') s.pop_back();
+    return s;
 }
 
 error model_error(errc code, const std::string& file, std::string message) {
@@ -120,8 +129,8 @@ struct port {
 };
 
 struct contract_spec {
-    const char* what;   // "SAM 2 decoder"
-    const char* hint;   // what to do when it does not fit
+    const char* what;  // "SAM 2 decoder"
+    const char* hint;  // what to do when it does not fit
     std::vector<port> inputs, outputs;
 };
 
@@ -129,8 +138,8 @@ const char* kHintSam1 =
     "use a SAM encoder exported by samexporter (input_image HxWx3) with the official segment-anything "
     "decoder export, and give the encoder first";
 const char* kHintSam2 =
-    "use a SAM 2 encoder/decoder pair exported by samexporter (see ../shared/reference/sam-onnx.md), and "
-    "give the encoder first";
+    "use a SAM 2 / 2.1 encoder/decoder pair exported by samexporter (vietanhdev/samexporter), and give the "
+    "encoder first";
 
 contract_spec encoder_spec(sam_contract c) {
     if (c == sam_contract::sam1)
@@ -194,18 +203,20 @@ status check_ports(const ort_model& m, const contract_spec& spec, bool inputs) {
         if (!io) {
             if (!p.required) continue;
             return model_error(errc::unsupported, m.path,
-                               std::string("this is not a ") + spec.what + " of the expected contract: it has no " +
-                                   kind + " '" + p.name + "' (expected float32 " + p.dims + "); its " + kind +
-                                   "s are " + list_ios(have) + "; the contract's are " + expected + ": " + spec.hint);
+                               std::string("this is not a ") + spec.what +
+                                   " of the expected contract: it has no " + kind + " '" + p.name +
+                                   "' (expected float32 " + p.dims + "); its " + kind + "s are " +
+                                   list_ios(have) + "; the contract's are " + expected + ": " + spec.hint);
         }
         if (!io->is_tensor || io->type != ONNX_TENSOR_ELEMENT_DATA_TYPE_FLOAT)
             return model_error(errc::unsupported, m.path,
                                std::string(spec.what) + " " + kind + " '" + p.name +
-                                   "' is not a float32 tensor (the contract expects float32 " + p.dims + "): " + spec.hint);
+                                   "' is not a float32 tensor (the contract expects float32 " + p.dims +
+                                   "): " + spec.hint);
         if (!dims_fit(io->shape, p.shape))
             return model_error(errc::unsupported, m.path,
-                               std::string(spec.what) + " " + kind + " '" + p.name + "' has shape " + dims_string(*io) +
-                                   "; the contract expects " + p.dims + ": " + spec.hint);
+                               std::string(spec.what) + " " + kind + " '" + p.name + "' has shape " +
+                                   dims_string(*io) + "; the contract expects " + p.dims + ": " + spec.hint);
     }
     if (inputs) {
         for (const io_info& h : have) {
@@ -213,19 +224,22 @@ status check_ports(const ort_model& m, const contract_spec& spec, bool inputs) {
             for (const port& p : want) known = known || h.name == p.name;
             if (!known)
                 return model_error(errc::unsupported, m.path,
-                                   std::string("the model has an input '") + h.name + "' " + dims_string(h) + " that the " +
-                                       spec.what + " contract does not have (its inputs are " + expected + "): " + spec.hint);
+                                   std::string("the model has an input '") + h.name + "' " + dims_string(h) +
+                                       " that the " + spec.what + " contract does not have (its inputs are " +
+                                       expected + "): " + spec.hint);
         }
     }
     return ok();
 }
 
-result<ort_model> load_model(const std::string& path, const ort_sam_options& opt, const char* role, std::string& notes) {
+result<ort_model> load_model(const std::string& path, const ort_sam_options& opt, const char* role,
+                             std::string& notes) {
     if (!file_exists(path))
         return model_error(errc::io_error, path, std::string(role) + " model file not found: check the path");
     ort_model m;
     m.path = path;
     try {
+        ort_env();  // first: ONNX Runtime's logging must exist before providers are appended
         Ort::SessionOptions so;
         if (opt.threads > 0) so.SetIntraOpNumThreads(opt.threads);
         so.SetInterOpNumThreads(1);
@@ -237,13 +251,16 @@ result<ort_model> load_model(const std::string& path, const ort_sam_options& opt
                     OrtCUDAProviderOptions cuda{};
                     so.AppendExecutionProvider_CUDA(cuda);
                 } catch (const Ort::Exception& e) {
-                    notes += std::string("CUDA was asked for but could not be enabled (") + e.what() +
-                             "); running on the CPU\n";
+                    // Builds with shared providers list CUDA but fail here when
+                    // libonnxruntime_providers_cuda.so (or CUDA itself) is missing.
+                    if (notes.find("CUDA was asked for") == std::string::npos)
+                        notes += "CUDA was asked for but could not be enabled (" + one_line(e.what()) +
+                                 "); running on the CPU\n";
                 }
             } else {
                 std::string list;
                 for (const std::string& p : prov) list += (list.empty() ? "" : ", ") + p;
-                if (notes.find("no CUDA provider") == std::string::npos)
+                if (notes.find("CUDA was asked for") == std::string::npos)
                     notes += "CUDA was asked for but this ONNX Runtime has no CUDA provider (it has " + list +
                              "); running on the CPU. A CUDA build of libonnxruntime.so in the prefix of "
                              "cmake/onnxruntime.cmake enables it\n";
@@ -252,9 +269,11 @@ result<ort_model> load_model(const std::string& path, const ort_sam_options& opt
         m.session = std::make_unique<Ort::Session>(ort_env(), path.c_str(), so);
         Ort::AllocatorWithDefaultOptions alloc;
         for (size_t i = 0; i < m.session->GetInputCount(); ++i)
-            m.inputs.push_back(read_io(m.session->GetInputTypeInfo(i), m.session->GetInputNameAllocated(i, alloc).get()));
+            m.inputs.push_back(
+                read_io(m.session->GetInputTypeInfo(i), m.session->GetInputNameAllocated(i, alloc).get()));
         for (size_t i = 0; i < m.session->GetOutputCount(); ++i)
-            m.outputs.push_back(read_io(m.session->GetOutputTypeInfo(i), m.session->GetOutputNameAllocated(i, alloc).get()));
+            m.outputs.push_back(
+                read_io(m.session->GetOutputTypeInfo(i), m.session->GetOutputNameAllocated(i, alloc).get()));
     } catch (const std::exception& e) {
         return model_error(errc::unsupported, path,
                            std::string("ONNX Runtime cannot load this ") + role + " model: " + e.what());
@@ -269,24 +288,29 @@ Ort::MemoryInfo& cpu_memory() {
 
 Ort::Value float_tensor(const float* data, size_t count, const std::vector<int64_t>& shape) {
     // ONNX Runtime only reads inputs; the C API takes a non-const pointer.
-    return Ort::Value::CreateTensor<float>(cpu_memory(), const_cast<float*>(data), count, shape.data(), shape.size());
+    return Ort::Value::CreateTensor<float>(cpu_memory(), const_cast<float*>(data), count, shape.data(),
+                                           shape.size());
 }
 
-std::vector<int64_t> value_shape(const Ort::Value& v) { return v.GetTensorTypeAndShapeInfo().GetShape(); }
+std::vector<int64_t> value_shape(const Ort::Value& v) {
+    return v.GetTensorTypeAndShapeInfo().GetShape();
+}
 
 error too_large(int w, int h, int64_t max_pixels) {
     return make_error(errc::invalid_argument,
                       "the image is " + std::to_string(w) + " x " + std::to_string(h) + " = " +
-                          std::to_string(int64_t(w) * h) + " pixels, above the limit of " + std::to_string(max_pixels) +
+                          std::to_string(int64_t(w) * h) + " pixels, above the limit of " +
+                          std::to_string(max_pixels) +
                           " (max_pixels / --max-pixels): downscale it or raise the limit",
                       "image");
 }
 
 status check_image(const uint8_t* rgb, int w, int h, int64_t max_pixels) {
     if (!rgb || w <= 0 || h <= 0)
-        return make_error(errc::invalid_argument,
-                          "empty image (" + std::to_string(w) + " x " + std::to_string(h) + "): nothing to segment",
-                          "image");
+        return make_error(
+            errc::invalid_argument,
+            "empty image (" + std::to_string(w) + " x " + std::to_string(h) + "): nothing to segment",
+            "image");
     if (max_pixels > 0 && int64_t(w) * int64_t(h) > max_pixels) return too_large(w, h, max_pixels);
     return ok();
 }
@@ -295,8 +319,14 @@ status check_image(const uint8_t* rgb, int w, int h, int64_t max_pixels) {
 
 class ort_encoder final : public sam_encoder {
 public:
-    ort_encoder(sam_contract c, ort_model m, sam_encoder_input kind, std::string hash, const ort_sam_options& opt)
-        : contract_(c), m_(std::move(m)), kind_(kind), hash_(std::move(hash)), opt_(opt), spec_(encoder_spec(c)) {}
+    ort_encoder(sam_contract c, ort_model m, sam_encoder_input kind, std::string hash,
+                const ort_sam_options& opt)
+        : contract_(c),
+          m_(std::move(m)),
+          kind_(kind),
+          hash_(std::move(hash)),
+          opt_(opt),
+          spec_(encoder_spec(c)) {}
 
     sam_contract contract() const override { return contract_; }
     const std::string& model_hash() const override { return hash_; }
@@ -316,8 +346,8 @@ public:
             const char* in_name = spec_.inputs[0].name;
             std::vector<const char*> out_names;
             for (const port& p : spec_.outputs) out_names.push_back(p.name);
-            std::vector<Ort::Value> out =
-                m_.session->Run(Ort::RunOptions{nullptr}, &in_name, &in, 1, out_names.data(), out_names.size());
+            std::vector<Ort::Value> out = m_.session->Run(Ort::RunOptions{nullptr}, &in_name, &in, 1,
+                                                          out_names.data(), out_names.size());
             t = {};  // free the input early (16 MiB for SAM 2)
             for (size_t i = 0; i < spec_.outputs.size(); ++i) {
                 const port& p = spec_.outputs[i];
@@ -325,7 +355,8 @@ public:
                 if (shape != p.shape)
                     return model_error(errc::unsupported, m_.path,
                                        std::string(spec_.what) + " output '" + p.name + "' came out as " +
-                                           shape_string(shape) + "; the contract expects " + p.dims + ": " + spec_.hint);
+                                           shape_string(shape) + "; the contract expects " + p.dims + ": " +
+                                           spec_.hint);
                 sam_embedding_tensor et;
                 et.name = p.name;
                 et.shape = shape;
@@ -334,7 +365,8 @@ public:
                 e.tensors.push_back(std::move(et));
             }
         } catch (const std::exception& ex) {
-            return model_error(errc::unsupported, m_.path, std::string("running the encoder failed: ") + ex.what());
+            return model_error(errc::unsupported, m_.path,
+                               std::string("running the encoder failed: ") + ex.what());
         }
         return e;
     }
@@ -342,20 +374,22 @@ public:
     status check(const sam_embedding& e, extent image) const override {
         auto bad = [](std::string what) { return make_error(errc::size_mismatch, std::move(what)); };
         if (e.contract != contract_)
-            return bad(std::string("it was computed for the ") + sam_contract_name(e.contract) + " contract, not " +
-                       sam_contract_name(contract_));
+            return bad(std::string("it was computed for the ") + sam_contract_name(e.contract) +
+                       " contract, not " + sam_contract_name(contract_));
         if (!e.model_hash.empty() && !hash_.empty() && e.model_hash != hash_)
             return bad("it was computed by another encoder model (" + e.model_hash + ")");
         if (e.image != image)
-            return bad("it was computed for a " + std::to_string(e.image.width) + " x " + std::to_string(e.image.height) +
-                       " image, not " + std::to_string(image.width) + " x " + std::to_string(image.height));
+            return bad("it was computed for a " + std::to_string(e.image.width) + " x " +
+                       std::to_string(e.image.height) + " image, not " + std::to_string(image.width) + " x " +
+                       std::to_string(image.height));
         if (e.tensors.size() != spec_.outputs.size())
             return bad("it holds " + std::to_string(e.tensors.size()) + " tensors, the encoder gives " +
                        std::to_string(spec_.outputs.size()));
         for (size_t i = 0; i < spec_.outputs.size(); ++i)
             if (e.tensors[i].name != spec_.outputs[i].name || e.tensors[i].shape != spec_.outputs[i].shape)
-                return bad("tensor " + std::to_string(i) + " is " + e.tensors[i].name + " " + shape_string(e.tensors[i].shape) +
-                           ", the encoder gives " + spec_.outputs[i].name + " " + spec_.outputs[i].dims);
+                return bad("tensor " + std::to_string(i) + " is " + e.tensors[i].name + " " +
+                           shape_string(e.tensors[i].shape) + ", the encoder gives " + spec_.outputs[i].name +
+                           " " + spec_.outputs[i].dims);
         return ok();
     }
 
@@ -368,8 +402,10 @@ private:
     contract_spec spec_;
 };
 
-result<std::unique_ptr<ort_encoder>> make_encoder(const std::string& path, std::optional<sam_contract> contract,
-                                                  const ort_sam_options& opt, bool want_hash, std::string& notes) {
+result<std::unique_ptr<ort_encoder>> make_encoder(const std::string& path,
+                                                  std::optional<sam_contract> contract,
+                                                  const ort_sam_options& opt, bool want_hash,
+                                                  std::string& notes) {
     result<ort_model> m = load_model(path, opt, "encoder", notes);
     if (!m) return m.error();
     sam_contract c;
@@ -380,23 +416,28 @@ result<std::unique_ptr<ort_encoder>> make_encoder(const std::string& path, std::
     } else if (m->input("input_image")) {
         c = sam_contract::sam1;
     } else {
-        return model_error(errc::unsupported, path,
-                           "cannot tell the encoder's contract: it has neither `image` (SAM 2) nor `input_image` (SAM) "
-                           "as input (its inputs are " + list_ios(m->inputs) + "); " + kHintSam2);
+        return model_error(
+            errc::unsupported, path,
+            "cannot tell the encoder's contract: it has neither `image` (SAM 2) nor `input_image` (SAM) "
+            "as input (its inputs are " +
+                list_ios(m->inputs) + "); " + kHintSam2);
     }
     contract_spec spec = encoder_spec(c);
-    sam_encoder_input kind = c == sam_contract::sam2 ? sam_encoder_input::sam2_nchw : sam_encoder_input::sam1_hwc;
+    sam_encoder_input kind =
+        c == sam_contract::sam2 ? sam_encoder_input::sam2_nchw : sam_encoder_input::sam1_hwc;
     if (c == sam_contract::sam1) {
-        // Also accepted: a SAM encoder without preprocessing, `input_image` [1,3,1024,1024] (sam.h sam1_nchw).
+        // Also accepted: a SAM encoder without preprocessing, `input_image` [1,3,1024,1024] (sam.h
+        // sam1_nchw).
         const io_info* in = m->input("input_image");
         if (in && in->shape.size() == 4) {
             spec.inputs[0] = {"input_image", {1, 3, 1024, 1024}, "[1,3,1024,1024]"};
             kind = sam_encoder_input::sam1_nchw;
         } else if (in && in->shape.size() == 3 && (in->shape[0] >= 0 || in->shape[1] >= 0)) {
-            return model_error(errc::unsupported, path,
-                               "SAM encoder input 'input_image' has the fixed size " + dims_string(*in) +
-                                   "; the contract feeds the image resized to long side 1024 (dynamic [h,w,3]): " +
-                                   std::string(kHintSam1));
+            return model_error(
+                errc::unsupported, path,
+                "SAM encoder input 'input_image' has the fixed size " + dims_string(*in) +
+                    "; the contract feeds the image resized to long side 1024 (dynamic [h,w,3]): " +
+                    std::string(kHintSam1));
         }
     }
     status s = check_ports(*m, spec, true);
@@ -416,8 +457,8 @@ result<std::unique_ptr<ort_encoder>> make_encoder(const std::string& path, std::
 
 class ort_sam_segmenter final : public image_segmenter {
 public:
-    ort_sam_segmenter(sam_contract c, std::unique_ptr<ort_encoder> enc, ort_model dec, const ort_sam_options& opt,
-                      std::string notes)
+    ort_sam_segmenter(sam_contract c, std::unique_ptr<ort_encoder> enc, ort_model dec,
+                      const ort_sam_options& opt, std::string notes)
         : contract_(c), enc_(std::move(enc)), dec_(std::move(dec)), opt_(opt), notes_(std::move(notes)) {
         name_ = std::string(sam_contract_name(c)) + ":" + base_name(enc_->path());
         full_res_ = c == sam_contract::sam1 && dec_.output("masks") != nullptr;
@@ -439,7 +480,8 @@ public:
                 result<sam_embedding> e = embed_read(cache_file);
                 status fits = e ? enc_->check(*e, image) : status(e.error());
                 if (fits && e->image_hash != image_hash)
-                    fits = make_error(errc::size_mismatch, "it belongs to another image (" + e->image_hash + ")");
+                    fits = make_error(errc::size_mismatch,
+                                      "it belongs to another image (" + e->image_hash + ")");
                 if (fits) {
                     emb_ = std::move(*e);
                     frame_ = sam_frame_make(contract_, image);
@@ -465,9 +507,11 @@ public:
 
     result<seg_result> segment(const seg_request& req) override {
         if (!ready_)
-            return make_error(errc::invalid_argument, "segment() before a successful set_image(): give the image first");
+            return make_error(errc::invalid_argument,
+                              "segment() before a successful set_image(): give the image first");
         if (req.points.empty() && !req.box)
-            return make_error(errc::invalid_argument, "the request has no points and no box: give a prompt", "points");
+            return make_error(errc::invalid_argument, "the request has no points and no box: give a prompt",
+                              "points");
         sam_prompt_input in;
         in.points = req.points;
         in.labels = req.labels;
@@ -516,15 +560,17 @@ public:
             } else {
                 out_names = {"iou_predictions", "masks"};
             }
-            std::vector<Ort::Value> out = dec_.session->Run(Ort::RunOptions{nullptr}, names.data(), values.data(),
-                                                            values.size(), out_names.data(), out_names.size());
+            std::vector<Ort::Value> out =
+                dec_.session->Run(Ort::RunOptions{nullptr}, names.data(), values.data(), values.size(),
+                                  out_names.data(), out_names.size());
             const std::vector<int64_t> s_iou = value_shape(out[0]), s_low = value_shape(out[1]);
             const int64_t c = s_iou.size() == 2 ? s_iou[1] : 0;
             if (s_iou.size() != 2 || s_iou[0] != 1 || c < 1 ||
                 s_low != std::vector<int64_t>{1, c, sam_low_res, sam_low_res})
                 return model_error(errc::unsupported, dec_.path,
-                                   "the decoder gave iou_predictions " + shape_string(s_iou) + " and " + out_names[1] + " " +
-                                       shape_string(s_low) + "; the contract expects [1,C] and [1,C,256,256]");
+                                   "the decoder gave iou_predictions " + shape_string(s_iou) + " and " +
+                                       out_names[1] + " " + shape_string(s_low) +
+                                       "; the contract expects [1,C] and [1,C,256,256]");
             seg_result r;
             const float* iou = out[0].GetTensorData<float>();
             r.scores.assign(iou, iou + c);
@@ -535,16 +581,19 @@ public:
                 const std::vector<int64_t> s_full = value_shape(out[2]);
                 if (s_full != std::vector<int64_t>{1, c, h, w})
                     return model_error(errc::unsupported, dec_.path,
-                                       "the decoder gave masks " + shape_string(s_full) + " for a " + std::to_string(w) +
-                                           " x " + std::to_string(h) + " image; the contract expects [1," +
-                                           std::to_string(c) + "," + std::to_string(h) + "," + std::to_string(w) + "]");
-                r.m = sam_logits_to_mask(out[2].GetTensorData<float>() + size_t(r.chosen) * size_t(w) * size_t(h), w, h);
+                                       "the decoder gave masks " + shape_string(s_full) + " for a " +
+                                           std::to_string(w) + " x " + std::to_string(h) +
+                                           " image; the contract expects [1," + std::to_string(c) + "," +
+                                           std::to_string(h) + "," + std::to_string(w) + "]");
+                r.m = sam_logits_to_mask(
+                    out[2].GetTensorData<float>() + size_t(r.chosen) * size_t(w) * size_t(h), w, h);
             } else {
                 r.m = sam_low_res_to_mask(frame_, r.low_res.data());
             }
             return r;
         } catch (const std::exception& ex) {
-            return model_error(errc::unsupported, dec_.path, std::string("running the decoder failed: ") + ex.what());
+            return model_error(errc::unsupported, dec_.path,
+                               std::string("running the decoder failed: ") + ex.what());
         }
     }
 
@@ -577,10 +626,13 @@ void print_notes(const std::string& notes) {
 
 }  // namespace
 
-result<std::unique_ptr<image_segmenter>> ort_sam_create(sam_contract contract, const std::string& encoder_path,
-                                                        const std::string& decoder_path, const ort_sam_options& opt) {
+result<std::unique_ptr<image_segmenter>> ort_sam_create(sam_contract contract,
+                                                        const std::string& encoder_path,
+                                                        const std::string& decoder_path,
+                                                        const ort_sam_options& opt) {
     std::string notes;
-    result<std::unique_ptr<ort_encoder>> enc = make_encoder(encoder_path, contract, opt, !opt.cache_dir.empty(), notes);
+    result<std::unique_ptr<ort_encoder>> enc =
+        make_encoder(encoder_path, contract, opt, !opt.cache_dir.empty(), notes);
     if (!enc) return enc.error();
     result<ort_model> dec = load_model(decoder_path, opt, "decoder", notes);
     if (!dec) return dec.error();
@@ -590,8 +642,8 @@ result<std::unique_ptr<image_segmenter>> ort_sam_create(sam_contract contract, c
     s = check_ports(*dec, spec, false);
     if (!s) return s.error();
     print_notes(notes);
-    std::unique_ptr<image_segmenter> seg =
-        std::make_unique<ort_sam_segmenter>(contract, std::move(*enc), std::move(*dec), opt, std::move(notes));
+    std::unique_ptr<image_segmenter> seg = std::make_unique<ort_sam_segmenter>(
+        contract, std::move(*enc), std::move(*dec), opt, std::move(notes));
     return seg;
 }
 

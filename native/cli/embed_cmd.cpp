@@ -36,7 +36,9 @@ struct embed_opts {
     int64_t max_pixels = 100'000'000;
 };
 
-void print_error(const error& e) { std::fprintf(stderr, "error: %s\n", error_string(e).c_str()); }
+void print_error(const error& e) {
+    std::fprintf(stderr, "error: %s\n", error_string(e).c_str());
+}
 
 std::string duration_text(double s) {
     if (!(s >= 0) || s > 1e7) return "?";
@@ -53,7 +55,8 @@ std::string duration_text(double s) {
 
 class progress {
 public:
-    explicit progress(size_t total) : total_(total), tty_(::isatty(2) != 0), start_(clock::now()), last_(start_) {}
+    explicit progress(size_t total)
+        : total_(total), tty_(::isatty(2) != 0), start_(clock::now()), last_(start_) {}
 
     // After image `done` (1-based) of which `computed` ran the encoder.
     void update(size_t done, size_t computed, bool final = false) {
@@ -94,7 +97,8 @@ int run_embed(const embed_opts& o) {
     else if (o.contract == "sam2")
         contract = sam_contract::sam2;
     else if (!o.contract.empty()) {
-        print_error(make_error(errc::invalid_argument, "unknown contract '" + o.contract + "': use sam or sam2", "--contract"));
+        print_error(make_error(errc::invalid_argument,
+                               "unknown contract '" + o.contract + "': use sam or sam2", "--contract"));
         return 2;
     }
     if (!native::ort_available()) {
@@ -113,7 +117,8 @@ int run_embed(const embed_opts& o) {
     so.threads = o.threads;
     so.cuda = o.cuda;
     so.max_pixels = o.max_pixels;
-    result<std::unique_ptr<native::sam_encoder>> enc = native::ort_sam_encoder_create(o.encoder, contract, so);
+    result<std::unique_ptr<native::sam_encoder>> enc =
+        native::ort_sam_encoder_create(o.encoder, contract, so);
     if (!enc) {
         print_error(enc.error());
         return 1;
@@ -164,7 +169,8 @@ int run_embed(const embed_opts& o) {
             result<native::sam_embedding> have = native::embed_read(file);
             status fits = have ? encoder.check(*have, size) : status(have.error());
             if (fits && have->image_hash != image_hash)
-                fits = make_error(errc::size_mismatch, "it belongs to another image (" + have->image_hash + ")");
+                fits =
+                    make_error(errc::size_mismatch, "it belongs to another image (" + have->image_hash + ")");
             if (fits) {
                 ++cached;
                 bar.update(i + 1, computed);
@@ -191,12 +197,15 @@ int run_embed(const embed_opts& o) {
     }
     bar.update(images.size(), computed, true);
     std::string replaced;
-    if (recomputed > 0) replaced = " (" + std::to_string(recomputed) + " of them replaced a corrupt or mismatched file)";
-    std::printf("embed: %zu images: %zu computed%s, %zu already cached, %zu skipped; cache %s\n", images.size(), computed,
-                replaced.c_str(), cached, failed.size(), model_dir.c_str());
+    if (recomputed > 0)
+        replaced = " (" + std::to_string(recomputed) + " of them replaced a corrupt or mismatched file)";
+    std::printf("embed: %zu images: %zu computed%s, %zu already cached, %zu skipped; cache %s\n",
+                images.size(), computed, replaced.c_str(), cached, failed.size(), model_dir.c_str());
     if (!failed.empty()) {
-        std::fprintf(stderr, "embed: %zu images could not be embedded (listed above as 'skipped'); fix or remove "
-                     "them and run again: the others are not recomputed\n", failed.size());
+        std::fprintf(stderr,
+                     "embed: %zu images could not be embedded (listed above as 'skipped'); fix or remove "
+                     "them and run again: the others are not recomputed\n",
+                     failed.size());
         return 1;
     }
     return 0;
@@ -206,11 +215,16 @@ int run_embed(const embed_opts& o) {
 
 void embed_register(CLI::App& app, int& exit_code) {
     auto o = std::make_shared<embed_opts>();
-    CLI::App* c = app.add_subcommand("embed", "Compute the SAM / SAM 2 image embeddings of a dataset once, into an embedding cache");
+    CLI::App* c = app.add_subcommand(
+        "embed", "Compute the SAM / SAM 2 image embeddings of a dataset once, into an embedding cache");
     c->add_option("--data", o->data, "Dataset folder (with samples.jsonl)")->required();
-    c->add_option("--encoder", o->encoder, "Encoder ONNX file (SAM 2: `image` -> high_res_feats_0/1, image_embed; SAM: `input_image` -> image_embeddings)")->required();
+    c->add_option("--encoder", o->encoder,
+                  "Encoder ONNX file (SAM 2: `image` -> high_res_feats_0/1, image_embed; SAM: `input_image` "
+                  "-> image_embeddings)")
+        ->required();
     c->add_option("--contract", o->contract, "sam or sam2 (default: from the encoder's input name)");
-    c->add_option("--out", o->out, "Cache folder; embeddings go to OUT/<model-hash>/<image-hash>.emb")->required();
+    c->add_option("--out", o->out, "Cache folder; embeddings go to OUT/<model-hash>/<image-hash>.emb")
+        ->required();
     c->add_option("--threads", o->threads, "ONNX Runtime intra-op threads (default: its own choice)");
     c->add_flag("--cuda", o->cuda, "Use the CUDA execution provider when this ONNX Runtime has it");
     c->add_option("--max-pixels", o->max_pixels, "Skip (and report) images with more pixels than this");

@@ -117,6 +117,7 @@ point part_point(const rle& r, const box& b) {
     return {p.x + x0, p.y + y0};
 }
 
+// ref: affordance-r1.md section 3 (Seg-Zero's GT recipe): tight inclusive box, distance-transform peak.
 std::vector<item> items_of(const sample& s, const record& rec) {
     std::vector<item> out;
     if (!rec.pred && !s.gt_boxes.empty() && s.gt_boxes.size() == s.gt_points.size()) {
@@ -131,7 +132,8 @@ std::vector<item> items_of(const sample& s, const record& rec) {
     return out;
 }
 
-// The solution string as Python's json.dumps writes it (", " and ": "), in the 840 model space.
+// The solution string as Python's json.dumps writes it (", " and ": "), in the 840 model space with the
+// training data's rule x' = int(x * 840 / W + 0.5) (ref: affordance-r1.md section 2).
 std::string solution_string(const std::vector<item>& items, extent img) {
     std::string s = "[";
     auto n = [](double v) {
@@ -205,7 +207,6 @@ int run_export(const export_options& o) {
     recs.reserve(ds->samples.size());
     std::unordered_map<std::string, std::string> image_rel_of;  // source path -> rel under images/
     std::unordered_set<std::string> used_rel;
-    int64_t image_problems = 0;
     for (size_t i = 0; i < ds->samples.size(); ++i) {
         const sample& s = ds->samples[i];
         record rec;
@@ -276,7 +277,6 @@ int run_export(const export_options& o) {
                 status st = native::make_dirs(fs::path(dest).parent_path().string());
                 if (st) st = native::file_link_or_copy(source, dest, !o.copy_images);
                 if (!st) {
-                    ++image_problems;
                     problems.push_back(error_string(st.error()) + " (image of sample '" + s.id + "'; the sample is exported)");
                 }
             }
@@ -392,6 +392,10 @@ int run_export(const export_options& o) {
         root["categories"] = std::move(cats);
         main_text = root.dump() + "\n";
     } else if (o.format == "png") {
+        if (status st = native::make_dirs(native::path_join(o.out, "masks")); !st) {
+            print_error(st.error());
+            return 1;
+        }
         std::unordered_set<std::string> used;
         for (const record& r : recs) {
             const sample& s = ds->samples[r.index];
@@ -402,8 +406,7 @@ int run_export(const export_options& o) {
             mask_file[s.id] = rel;
             mask m = rle_to_mask(r.merged);
             std::vector<uint8_t> png = png_encode_mask(m.view());
-            status st = native::make_dirs(native::path_join(o.out, "masks"));
-            if (st) st = native::file_write_atomic(native::path_join(o.out, rel), std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+            status st = native::file_write_atomic(native::path_join(o.out, rel), std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
             if (!st) {
                 print_error(st.error());
                 return 1;
@@ -507,7 +510,6 @@ int run_export(const export_options& o) {
                      native::path_join(o.out, "export.json").c_str());
     std::printf("exported %zu of %zu samples (%s%s) to %s\n", recs.size(), ds->samples.size(), o.format.c_str(),
                 ps ? ", predicted masks" : ", ground truth", native::path_join(o.out, main_file).c_str());
-    (void)image_problems;
     return 0;
 }
 

@@ -24,7 +24,9 @@ constexpr uint64_t P4 = 0x85EBCA77C2B2AE63ULL;
 constexpr uint64_t P5 = 0x27D4EB2F165667C5ULL;
 constexpr uint64_t kSecondSeed = 0x9E3779B97F4A7C15ULL;
 
-inline uint64_t rotl(uint64_t x, int r) { return (x << r) | (x >> (64 - r)); }
+inline uint64_t rotl(uint64_t x, int r) {
+    return (x << r) | (x >> (64 - r));
+}
 inline uint64_t read64(const unsigned char* p) {
     uint64_t v = 0;
     for (int i = 7; i >= 0; --i) v = (v << 8) | p[i];
@@ -156,7 +158,8 @@ std::string embed_image_hash(const uint8_t* rgb, int width, int height) {
 result<std::string> embed_model_hash(const std::string& encoder_path) {
     FILE* f = std::fopen(encoder_path.c_str(), "rb");
     if (!f) {
-        error e = make_error(errc::io_error, std::string("cannot open the encoder model for reading: ") + std::strerror(errno));
+        error e = make_error(errc::io_error, std::string("cannot open the encoder model for reading: ") +
+                                                 std::strerror(errno));
         e.file = encoder_path;
         return e;
     }
@@ -239,7 +242,8 @@ struct reader {
 
 error corrupt(const std::string& what, const char* field) {
     return make_error(errc::parse_error,
-                      "not a valid embedding cache file (" + what + "); delete it and it will be recomputed", field);
+                      "not a valid embedding cache file (" + what + "); delete it and it will be recomputed",
+                      field);
 }
 
 }  // namespace
@@ -284,13 +288,16 @@ result<sam_embedding> embed_parse(std::string_view bytes) {
     if (!r.u32(version)) return corrupt("truncated header", "version");
     if (version > embed_format_version)
         return make_error(errc::unsupported,
-                          "embedding cache version " + std::to_string(version) + " was written by a newer "
-                          "affordance (this one reads version " + std::to_string(embed_format_version) +
-                          "): update, or use another --cache folder",
+                          "embedding cache version " + std::to_string(version) +
+                              " was written by a newer "
+                              "affordance (this one reads version " +
+                              std::to_string(embed_format_version) +
+                              "): update, or use another --cache folder",
                           "version");
     if (version == 0) return corrupt("version 0", "version");
     if (!r.u32(contract) || !r.u32(w) || !r.u32(h)) return corrupt("truncated header", "contract");
-    if (contract != 1 && contract != 2) return corrupt("unknown contract " + std::to_string(contract), "contract");
+    if (contract != 1 && contract != 2)
+        return corrupt("unknown contract " + std::to_string(contract), "contract");
     if (w == 0 || h == 0 || w > (1u << 30) || h > (1u << 30)) return corrupt("bad image size", "image");
     sam_embedding e;
     e.contract = contract == 1 ? sam_contract::sam1 : sam_contract::sam2;
@@ -301,7 +308,8 @@ result<sam_embedding> embed_parse(std::string_view bytes) {
     for (uint32_t i = 0; i < count; ++i) {
         sam_embedding_tensor t;
         uint32_t rank;
-        if (!r.str(t.name) || !r.u32(rank) || rank == 0 || rank > kMaxRank) return corrupt("bad tensor header", "tensors");
+        if (!r.str(t.name) || !r.u32(rank) || rank == 0 || rank > kMaxRank)
+            return corrupt("bad tensor header", "tensors");
         for (uint32_t k = 0; k < rank; ++k) {
             uint64_t d;
             if (!r.u64(d) || d == 0 || d > (uint64_t(1) << 32)) return corrupt("bad tensor dims", "tensors");

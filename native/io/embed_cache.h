@@ -33,14 +33,14 @@ namespace aff::native {
 inline constexpr uint32_t embed_format_version = 1;
 
 struct sam_embedding_tensor {
-    std::string name;              // the encoder output's name (= the decoder input it feeds)
-    std::vector<int64_t> shape;    // all dims known (>= 1)
-    std::vector<float> data;       // row-major, product(shape) values
+    std::string name;            // the encoder output's name (= the decoder input it feeds)
+    std::vector<int64_t> shape;  // all dims known (>= 1)
+    std::vector<float> data;     // row-major, product(shape) values
 };
 
 struct sam_embedding {
     sam_contract contract = sam_contract::sam2;
-    extent image;                  // the ORIGINAL image size it was computed for
+    extent image;                        // the ORIGINAL image size it was computed for
     std::string model_hash, image_hash;  // the keys (32 hex digits each); "" when not known
     std::vector<sam_embedding_tensor> tensors;
 };

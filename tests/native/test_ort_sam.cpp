@@ -35,7 +35,9 @@ namespace {
 const std::string kModels = AFF_SAM_MODELS_DIR;
 const std::string kTmp = AFF_TEST_TMP_DIR;
 
-std::string model(const char* name) { return kModels + "/" + name; }
+std::string model(const char* name) {
+    return kModels + "/" + name;
+}
 
 std::vector<uint8_t> test_image(int w, int h, int seed = 0) {
     std::vector<uint8_t> px(size_t(w) * size_t(h) * 3);
@@ -103,9 +105,8 @@ aff::answer_item item_for(const box& original, extent e) {
     it.has_bbox = it.bbox_ok = true;
     it.has_point = it.point_ok = true;
     it.bbox = aff::box_original_to_model(original, e);
-    it.point = aff::point_original_to_model({std::floor((original.x1 + original.x2) / 2),
-                                             std::floor((original.y1 + original.y2) / 2)},
-                                            e);
+    it.point = aff::point_original_to_model(
+        {std::floor((original.x1 + original.x2) / 2), std::floor((original.y1 + original.y2) / 2)}, e);
     return it;
 }
 
@@ -137,7 +138,9 @@ const image_case kImages[] = {
 
 }  // namespace
 
-TEST(ort_is_available) { CHECK(aff::native::ort_available()); }
+TEST(ort_is_available) {
+    CHECK(aff::native::ort_available());
+}
 
 TEST(load_all_contracts) {
     for (const pairing& p : kPairs) {
@@ -184,8 +187,9 @@ TEST(round_trip_box) {
                 REQUIRE(aff::mask_bbox(r->m.view(), got));
                 const box want = expected_box(p.c, ic.e, b, 0);
                 if (!box_near(got, b, 1) || !box_near(got, want, 0))
-                    std::printf("  %s %s %dx%d: box %s -> mask %s (analytic %s)\n", aff::sam_contract_name(p.c), p.dec,
-                                ic.e.width, ic.e.height, box_text(b).c_str(), box_text(got).c_str(), box_text(want).c_str());
+                    std::printf("  %s %s %dx%d: box %s -> mask %s (analytic %s)\n",
+                                aff::sam_contract_name(p.c), p.dec, ic.e.width, ic.e.height,
+                                box_text(b).c_str(), box_text(got).c_str(), box_text(want).c_str());
                 CHECK(box_near(got, b, 1));     // the contract: within one pixel of the original box
                 CHECK(box_near(got, want, 0));  // the analytic model, to the pixel
                 // The mask is the box: everything inside the tight box is foreground except at the
@@ -214,7 +218,8 @@ TEST(round_trip_any_box) {
         // upsampling clamps to the last low-res sample, and a box edge there snaps to the border, as
         // with the real models.
         for (const box& b : {box{333, 217, 1111, 777}, box{9, 12, 301, 199}, box{1500, 601, 1905, 1065}}) {
-            std::optional<aff::seg_request> req = aff::seg_request_from_item(item_for(b, e), aff::coord_space::model840, e);
+            std::optional<aff::seg_request> req =
+                aff::seg_request_from_item(item_for(b, e), aff::coord_space::model840, e);
             REQUIRE(req && req->box);
             CHECK(box_near(*req->box, b, 1));
             aff::result<aff::seg_result> r = seg->segment(*req);
@@ -283,7 +288,8 @@ TEST(candidates_by_score_and_by_index) {
             REQUIRE(aff::mask_bbox(r->m.view(), got));
             const box want = expected_box(p.c, ic.e, *req.box, offsets[row][c]);
             if (!box_near(got, want, 0))
-                std::printf("  %s candidate %d: %s, analytic %s\n", p.dec, c, box_text(got).c_str(), box_text(want).c_str());
+                std::printf("  %s candidate %d: %s, analytic %s\n", p.dec, c, box_text(got).c_str(),
+                            box_text(want).c_str());
             CHECK(box_near(got, want, 0));
             const int64_t area = aff::mask_area(r->m.view());
             CHECK(area > prev_area);  // shrunk < box < grown < grown more
@@ -316,7 +322,8 @@ TEST(refinement_uses_prev_low_res) {
         REQUIRE(again);
         REQUIRE(again->low_res.size() == kept.size());
         double worst = 0;
-        for (size_t i = 0; i < kept.size(); ++i) worst = std::max(worst, std::fabs(double(again->low_res[i]) - 2.0 * kept[i]));
+        for (size_t i = 0; i < kept.size(); ++i)
+            worst = std::max(worst, std::fabs(double(again->low_res[i]) - 2.0 * kept[i]));
         CHECK(worst < 1e-4);
         CHECK_EQ(aff::mask_area(again->m.view()), aff::mask_area(first->m.view()));
         // A crafted mask: +40 on the low-res block rows 16..47, cols 160..184 (above the box, inside
@@ -353,19 +360,43 @@ TEST(wrong_models_are_refused_with_the_input_named) {
         std::vector<const char*> says;  // substrings the message must hold
     };
     const bad cases[] = {
-        {sam_contract::sam1, "sam1_encoder.onnx", "sam1_decoder_misnamed.onnx", "sam1_decoder_misnamed.onnx",
+        {sam_contract::sam1,
+         "sam1_encoder.onnx",
+         "sam1_decoder_misnamed.onnx",
+         "sam1_decoder_misnamed.onnx",
          {"no input 'point_coords'", "coords [1,num_points,2]", "[1,N,2]"}},
-        {sam_contract::sam2, "sam2_encoder.onnx", "sam2_decoder_misnamed.onnx", "sam2_decoder_misnamed.onnx",
+        {sam_contract::sam2,
+         "sam2_encoder.onnx",
+         "sam2_decoder_misnamed.onnx",
+         "sam2_decoder_misnamed.onnx",
          {"no input 'high_res_feats_0'", "high_res_feats0 [1,32,256,256]"}},
-        {sam_contract::sam1, "sam1_encoder.onnx", "sam1_decoder_badshape.onnx", "sam1_decoder_badshape.onnx",
+        {sam_contract::sam1,
+         "sam1_encoder.onnx",
+         "sam1_decoder_badshape.onnx",
+         "sam1_decoder_badshape.onnx",
          {"input 'image_embeddings' has shape [1,256,32,32]", "expects [1,256,64,64]"}},
-        {sam_contract::sam2, "sam2_encoder.onnx", "sam2_decoder_badshape.onnx", "sam2_decoder_badshape.onnx",
+        {sam_contract::sam2,
+         "sam2_encoder.onnx",
+         "sam2_decoder_badshape.onnx",
+         "sam2_decoder_badshape.onnx",
          {"input 'mask_input' has shape [num_labels,1,128,128]", "expects [B,1,256,256]"}},
         // Pairs mixed up: a SAM 2 decoder under the SAM contract, the encoder given as the decoder, a
         // SAM encoder under the SAM 2 contract.
-        {sam_contract::sam1, "sam1_encoder.onnx", "sam2_decoder.onnx", "sam2_decoder.onnx", {"no input 'image_embeddings'"}},
-        {sam_contract::sam2, "sam2_encoder.onnx", "sam2_encoder.onnx", "sam2_encoder.onnx", {"no input 'image_embed'"}},
-        {sam_contract::sam2, "sam1_encoder.onnx", "sam2_decoder.onnx", "sam1_encoder.onnx", {"no input 'image'", "input_image [h,w,3]"}},
+        {sam_contract::sam1,
+         "sam1_encoder.onnx",
+         "sam2_decoder.onnx",
+         "sam2_decoder.onnx",
+         {"no input 'image_embeddings'"}},
+        {sam_contract::sam2,
+         "sam2_encoder.onnx",
+         "sam2_encoder.onnx",
+         "sam2_encoder.onnx",
+         {"no input 'image_embed'"}},
+        {sam_contract::sam2,
+         "sam1_encoder.onnx",
+         "sam2_decoder.onnx",
+         "sam1_encoder.onnx",
+         {"no input 'image'", "input_image [h,w,3]"}},
     };
     for (const bad& b : cases) {
         auto r = aff::native::ort_sam_create(b.c, model(b.enc), model(b.dec), {});
@@ -378,7 +409,8 @@ TEST(wrong_models_are_refused_with_the_input_named) {
         if (!all) std::printf("  message: %s\n", msg.c_str());
         CHECK(all);
     }
-    auto missing = aff::native::ort_sam_create(sam_contract::sam2, model("no_such_encoder.onnx"), model("sam2_decoder.onnx"), {});
+    auto missing = aff::native::ort_sam_create(sam_contract::sam2, model("no_such_encoder.onnx"),
+                                               model("sam2_decoder.onnx"), {});
     REQUIRE(!missing);
     CHECK(missing.error().code == aff::errc::io_error);
     CHECK(missing.error().file.find("no_such_encoder.onnx") != std::string::npos);
@@ -463,7 +495,8 @@ TEST(embed_file_round_trip_and_corruption) {
     CHECK_EQ(int(bytes[12]), 2);
     CHECK_EQ(int(bytes[16]), 33);
     // Every truncation and every single flipped bit of the payload is caught.
-    for (size_t n = 0; n < bytes.size(); ++n) CHECK(!aff::native::embed_parse(std::string_view(bytes.data(), n)));
+    for (size_t n = 0; n < bytes.size(); ++n)
+        CHECK(!aff::native::embed_parse(std::string_view(bytes.data(), n)));
     for (size_t i = bytes.size() - 32; i < bytes.size(); ++i) {
         std::string b = bytes;
         b[i] = char(b[i] ^ 0x10);
@@ -489,8 +522,8 @@ TEST(segmenter_embedding_cache) {
     req.box = box{50, 60, 400, 300};
     auto model_hash = aff::native::embed_model_hash(model("sam2_encoder.onnx"));
     REQUIRE(model_hash);
-    const std::string file = aff::native::embed_cache_file(cache + "/" + *model_hash,
-                                                           aff::native::embed_image_hash(img.data(), e.width, e.height));
+    const std::string file = aff::native::embed_cache_file(
+        cache + "/" + *model_hash, aff::native::embed_image_hash(img.data(), e.width, e.height));
     // The model hash is the hash of the file's bytes.
     auto model_bytes = aff::native::file_read(model("sam2_encoder.onnx"));
     REQUIRE(model_bytes);
@@ -570,9 +603,14 @@ TEST(cuda_request_without_provider_is_a_note) {
     auto seg = make(sam_contract::sam2, "sam2_encoder.onnx", "sam2_decoder.onnx", opt);
     REQUIRE(seg);
     const std::string notes = aff::native::ort_sam_notes(*seg);
-    // The npm builds are CPU-only; a CUDA build would list no note.
-    const bool has_cuda = notes.empty();
-    if (!has_cuda) CHECK(notes.find("no CUDA provider") != std::string::npos);
+    // The npm builds are CPU-only: com.github.asus4.onnxruntime lists no CUDA provider; onnxruntime-node
+    // lists one but lacks its library, so appending it fails. Either way: one note, on one line, and
+    // the CPU runs. (A working CUDA build gives no note.)
+    if (!notes.empty()) {
+        CHECK(notes.find("no CUDA provider") != std::string::npos ||
+              notes.find("could not be enabled") != std::string::npos);
+        CHECK_EQ(notes.find('\n'), notes.size() - 1);
+    }
     const std::vector<uint8_t> img = test_image(64, 48);
     REQUIRE(seg->set_image(img.data(), 64, 48, ""));
     aff::seg_request req;
