@@ -302,11 +302,9 @@ line_result segment_line(const run_context& ctx, worker_state& ws, const work_li
             e = at_line(e, o.pred, w.line_no);
         else if (w.line_no > 0)
             e.message = "(" + where + ") " + e.message;
-        if (!o.skip_bad) {
-            r.fatal = e;
-            return r;
-        }
-        // With --skip-bad the line is kept as an empty prediction that names its error.
+        // An image the segmenter cannot take (missing, corrupt, too large) is reported and skipped, never
+        // fatal: the line is kept as an empty prediction that names its error, and the run goes on
+        // (exit 1 at the end unless --skip-bad).
         r.failed = true;
         line["items"] = ojson::array();
         line["items_coords"] = "original";
@@ -759,6 +757,11 @@ int run_segment(const segment_options& o) {
                  (long long)n_clipped, (long long)n_fallbacks, (long long)n_no_answer, (long long)n_failed,
                  (long long)skipped_lines,
                  start ? (" (resumed after " + std::to_string(start) + ")").c_str() : "");
+    if (n_failed > 0 && !o.skip_bad) {
+        std::fprintf(stderr, "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
+                             "(pass --skip-bad to accept that and exit 0)\n", (long long)n_failed);
+        return 1;
+    }
     return 0;
 }
 
@@ -782,8 +785,8 @@ void segment_register(CLI::App& app, int& exit_code) {
     c->add_option("--threads", o->threads,
                   "GrabCut: worker threads (default: all cores); SAM: ONNX Runtime threads");
     c->add_flag("--skip-bad", o->skip_bad,
-                "Report bad input lines and leave them out, and write samples whose image fails as empty "
-                "predictions with 'error'");
+                "Report bad input lines and leave them out (default: stop at the first); samples whose image "
+                "fails are always written as empty predictions with 'error', and this flag makes that exit 0");
     c->add_flag("--gt-prompts", o->gt_prompts,
                 "Prompt with the dataset's GT boxes and points instead of the predictions (checks the "
                 "segmenter; without --pred: every sample)");

@@ -420,18 +420,22 @@ def bad_segmenter_specs():
 
 @case
 def missing_image_names_path_and_line():
+    # An image the segmenter cannot take is reported with its path and the predictions line, and
+    # skipped, never fatal: the run goes on, the sample is written as an empty prediction with `error`,
+    # and the exit code is 1 (0 with --skip-bad).
     pred = fix_pred("missing.jsonl", [FIX_LINES["edge"], FIX_LINES["noimg"]])
     out = os.path.join(tmp, "missing_out.jsonl")
-    p = run("segment", "--data", FIX, "--pred", pred, "--segmenter", "grabcut", "--out", out, check=1)
+    p = run("segment", "--data", FIX, "--pred", pred, "--segmenter", "grabcut", "--out", out, "--restart", check=1)
     assert "absent.png" in p.stderr and f"{pred}:2" in p.stderr and "[io_error]" in p.stderr, p.stderr
-    assert not os.path.exists(out) and os.path.exists(out + ".partial"), "the finished line is kept for a resume"
-    assert len(read_jsonl(out + ".partial")) == 1
-    p = run("segment", "--data", FIX, "--pred", pred, "--segmenter", "grabcut", "--out", out, "--skip-bad", check=0)
-    assert "resuming: 1 of 2" in p.stderr and "absent.png" in p.stderr, p.stderr
+    assert "--skip-bad" in p.stderr, p.stderr
     o = read_jsonl(out)
-    assert [l["id"] for l in o] == ["edge", "noimg"]
+    assert [l["id"] for l in o] == ["edge", "noimg"], "the run went on past the failed image"
     assert len(o[0]["masks"]) == 1
     assert o[1]["masks"] == [] and o[1]["error"]["code"] == "io_error" and "absent.png" in o[1]["error"]["message"], o[1]
+    p = run("segment", "--data", FIX, "--pred", pred, "--segmenter", "grabcut", "--out", out, "--skip-bad",
+            "--restart", check=0)
+    assert "absent.png" in p.stderr, p.stderr
+    assert [l["id"] for l in read_jsonl(out)] == ["edge", "noimg"]
     # eval counts the failed sample as an empty prediction
     run("eval", "--data", FIX, "--pred", out, check=0)
 
