@@ -15,18 +15,9 @@ import numpy as np
 import coco_ref as ref
 
 AFF = os.path.join(sys.argv[1], "affordance")
-results = {"passed": 0, "failed": 0}
+from testlib import case, results  # noqa: E402
 
 
-def case(fn):
-    try:
-        fn()
-        results["passed"] += 1
-        print(f"ok   {fn.__name__}")
-    except AssertionError as e:
-        results["failed"] += 1
-        print(f"FAIL {fn.__name__}: {e}")
-    return fn
 
 
 def run(*args, check=None):

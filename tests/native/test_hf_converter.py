@@ -21,19 +21,10 @@ spec = importlib.util.spec_from_file_location("hf_to_dataset", os.path.join(sys.
 hf = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(hf)
 AFF = os.path.join(sys.argv[2], "affordance") if len(sys.argv) > 2 else None
-results = {"passed": 0, "failed": 0}
+from testlib import case, results  # noqa: E402
 tmp = tempfile.mkdtemp(prefix="aff-hf-test-")
 
 
-def case(fn):
-    try:
-        fn()
-        results["passed"] += 1
-        print(f"ok   {fn.__name__}")
-    except AssertionError as e:
-        results["failed"] += 1
-        print(f"FAIL {fn.__name__}: {e}")
-    return fn
 
 
 def rows_to_mask(rows):
