@@ -21,25 +21,11 @@ sys.path.insert(0, MODULE_DIR)
 import affordance_reward  # noqa: E402
 
 AFF = os.path.join(BIN_DIR, "affordance")
-results = {"passed": 0, "failed": 0}
+from testlib import case, results  # noqa: E402
 tmp = tempfile.mkdtemp(prefix="aff_reward_py_")
 LINES, EXPECT = rc.build_cases()
 DATA = os.path.join(tmp, "rollouts.jsonl")
 rc.write_jsonl(DATA, LINES)
-
-
-def case(fn):
-    try:
-        fn()
-        results["passed"] += 1
-        print(f"ok   {fn.__name__}")
-    except AssertionError as e:
-        results["failed"] += 1
-        print(f"FAIL {fn.__name__}: {e}")
-    except Exception as e:  # an unexpected exception from the module is a failure, not a crash
-        results["failed"] += 1
-        print(f"FAIL {fn.__name__}: {type(e).__name__}: {e}")
-    return fn
 
 
 def solution_text(line):

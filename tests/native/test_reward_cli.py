@@ -188,24 +188,16 @@ def numpy_advantages(totals, groups):
 
 # ---- the tests ------------------------------------------------------------------------------------
 
+from testlib import case, results  # noqa: E402
+
+
 def main():
     aff = os.path.join(sys.argv[1], "affordance")
-    results = {"passed": 0, "failed": 0}
     tmp = tempfile.mkdtemp(prefix="aff_reward_cli_")
     lines, expect = build_cases()
     data = os.path.join(tmp, "rollouts.jsonl")
     write_jsonl(data, lines)
     outs = {}
-
-    def case(fn):
-        try:
-            fn()
-            results["passed"] += 1
-            print(f"ok   {fn.__name__}")
-        except AssertionError as e:
-            results["failed"] += 1
-            print(f"FAIL {fn.__name__}: {e}")
-        return fn
 
     def scored(profile, *extra):
         key = (profile,) + extra

@@ -14,6 +14,9 @@ def case(fn):
     except AssertionError as e:
         results["failed"] += 1
         print(f"FAIL {fn.__name__}: {e}")
+    except Exception as e:  # an unexpected exception is a failure of that case, not a crash of the suite
+        results["failed"] += 1
+        print(f"FAIL {fn.__name__}: {type(e).__name__}: {e}")
     return fn
 
 
