@@ -39,6 +39,11 @@ if(AFF_BUILD_TESTS)
 endif()
 
 add_subdirectory(engine)
+# Dear ImGui (cmake/imgui.cmake) and the review studio's UI (shared/), built for web/ and the native window.
+include(cmake/imgui.cmake)
+if(AFF_HAVE_IMGUI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shared/CMakeLists.txt)
+  add_subdirectory(shared)
+endif()
 if(EMSCRIPTEN)
   add_subdirectory(web)
 else()

@@ -23,6 +23,11 @@ add_library(aff_engine STATIC
   src/sam.cpp
   src/segmenter.cpp
   src/polygon.cpp
+  src/review.cpp
+  src/prompt.cpp
+  src/chat.cpp
+  src/judge.cpp
+  src/overlay.cpp
 )
 # polygon.cpp reproduces pycocotools' rounding step by step: no fused multiply-add.
 set_source_files_properties(src/polygon.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

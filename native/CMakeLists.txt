@@ -41,8 +41,16 @@ find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 target_include_directories(aff_native SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(aff_native PRIVATE opencv_core opencv_imgproc)
 
+# `affordance stats`: the dataset figures (word frequencies, instruction lengths) as SVG.
+target_sources(aff_native PRIVATE cli/stats_cmd.cpp)
+
+# The review server and the studio's native window (review/, `affordance review`), and the reasoner /
+# judge HTTP client with its commands (net/: infer, judge, rewrite, engine).
+add_subdirectory(review)
+add_subdirectory(net)
+
 add_executable(affordance cli/main.cpp)
-target_link_libraries(affordance PRIVATE aff_native)
+target_link_libraries(affordance PRIVATE aff_review aff_net aff_native)
 target_include_directories(affordance SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 
 add_subdirectory(python)

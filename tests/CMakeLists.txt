@@ -8,3 +8,7 @@ endif()
 if(NOT EMSCRIPTEN AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/web/CMakeLists.txt)
   add_subdirectory(web)
 endif()
+# The studio's UI logic (shared/studio), natively, when Dear ImGui is built.
+if(TARGET aff_studio AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shared/CMakeLists.txt)
+  add_subdirectory(shared)
+endif()

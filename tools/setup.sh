@@ -30,9 +30,15 @@ pkgs+=(libopencv-dev)
 # npm fetches ONNX Runtime below (Debian's nodejs does not ship npm; some nodejs builds do).
 pkgs+=(python3-onnx)
 if ! command -v npm >/dev/null 2>&1; then pkgs+=(npm); fi
+# The review server (`affordance review`, cpp-httplib) and the reasoner/judge HTTP client (libcurl).
+pkgs+=(libcpp-httplib-dev libcurl4-openssl-dev)
+# The review studio as a native window (GLFW + OpenGL 3), tested under a virtual X server.
+pkgs+=(libglfw3-dev libgl-dev xvfb xauth)
+# Dear ImGui's full sources (core + backends) come from `apt-get source imgui` (below): dpkg-dev.
+pkgs+=(dpkg-dev)
 if [ "$want_wasm" = 1 ]; then
-  # WebAssembly build and its test runner.
-  pkgs+=(emscripten nodejs)
+  # WebAssembly build and its test runner; Debian's Chromium for the browser tests (playwright-core).
+  pkgs+=(emscripten nodejs chromium)
 fi
 
 missing=()
@@ -104,4 +110,49 @@ else
   rm -rf "$tmp"
   trap - EXIT
   echo "setup.sh: ONNX Runtime installed in $(( $(date +%s) - t0 )) s"
+fi
+
+# Dear ImGui 1.86 sources (core + the GLFW and OpenGL 3 backends) for the studio, natively and in wasm
+# (Debian's libimgui-dev has no core sources; ref: ../shared/reference/toolchain.md "Dear ImGui"):
+# `apt-get source imgui` into build/third_party/imgui-1.86, after adding a deb-src entry if none exists.
+imgui_prefix="$root/build/third_party/imgui-1.86"
+if [ -f "$imgui_prefix/imgui.cpp" ] && [ -f "$imgui_prefix/backends/imgui_impl_opengl3.cpp" ]; then
+  echo "setup.sh: Dear ImGui sources present (${imgui_prefix#$root/})"
+else
+  SUDO=""; if [ "$(id -u)" != 0 ]; then SUDO="sudo"; fi
+  if ! grep -rqs '^Types:.*deb-src\|^deb-src ' /etc/apt/sources.list /etc/apt/sources.list.d/; then
+    echo "setup.sh: adding a deb-src entry (/etc/apt/sources.list.d/affordance-deb-src.sources)"
+    $SUDO tee /etc/apt/sources.list.d/affordance-deb-src.sources >/dev/null <<'SRC'
+Types: deb-src
+URIs: http://deb.debian.org/debian
+Suites: bookworm bookworm-updates
+Components: main
+Signed-By: /usr/share/keyrings/debian-archive-keyring.gpg
+SRC
+    $SUDO apt-get update -qq
+  fi
+  tmp_src="$(mktemp -d "$root/build/third_party/.imgui-XXXXXX" 2>/dev/null || (mkdir -p "$root/build/third_party" && mktemp -d "$root/build/third_party/.imgui-XXXXXX"))"
+  (cd "$tmp_src" && apt-get source -qq imgui >/dev/null 2>&1) || { echo "setup.sh: apt-get source imgui failed" >&2; exit 1; }
+  rm -rf "$imgui_prefix"
+  mv "$tmp_src"/imgui-1.86* "$imgui_prefix"
+  rm -rf "$tmp_src"
+  echo "setup.sh: Dear ImGui 1.86 sources in ${imgui_prefix#$root/}"
+fi
+
+# npm packages for the browser side: onnxruntime-web (SAM's decoder in the studio) and playwright-core
+# (drives Debian's Chromium in the browser tests; it never downloads a browser). Installed with
+# --ignore-scripts into build/third_party/node-<version-key>/node_modules.
+node_key="ortweb-1.30.0-pwcore-1.66.0"
+node_prefix="$root/build/third_party/node-$node_key"
+if [ "$want_wasm" = 1 ]; then
+  if [ -f "$node_prefix/node_modules/playwright-core/package.json" ] && \
+     [ -f "$node_prefix/node_modules/onnxruntime-web/dist/ort.wasm.min.js" ]; then
+    echo "setup.sh: npm packages present (${node_prefix#$root/})"
+  else
+    echo "setup.sh: npm install onnxruntime-web@1.30.0 playwright-core@1.66.0 into ${node_prefix#$root/}"
+    mkdir -p "$node_prefix"
+    (cd "$node_prefix" && echo '{"name":"affordance-third-party","private":true}' > package.json && \
+      npm install --silent --no-audit --no-fund --ignore-scripts onnxruntime-web@1.30.0 playwright-core@1.66.0 >/dev/null)
+  fi
+  ln -sfn "node-$node_key" "$root/build/third_party/node"
 fi

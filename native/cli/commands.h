@@ -15,5 +15,11 @@ void derive_register(CLI::App& app, int& exit_code);
 void validate_register(CLI::App& app, int& exit_code);
 void import_register(CLI::App& app, int& exit_code);
 void export_register(CLI::App& app, int& exit_code);
+void stats_register(CLI::App& app, int& exit_code);    // cli/stats_cmd.cpp
+void review_register(CLI::App& app, int& exit_code);   // review/review_cmd.cpp
+void infer_register(CLI::App& app, int& exit_code);    // net/infer_cmd.cpp
+void judge_register(CLI::App& app, int& exit_code);    // net/judge_cmd.cpp
+void rewrite_register(CLI::App& app, int& exit_code);  // net/rewrite_cmd.cpp
+void engine_register(CLI::App& app, int& exit_code);   // net/engine_cmd.cpp
 
 }  // namespace aff::cli

@@ -18,6 +18,12 @@ int main(int argc, char** argv) {
     aff::cli::validate_register(app, exit_code);
     aff::cli::import_register(app, exit_code);
     aff::cli::export_register(app, exit_code);
+    aff::cli::review_register(app, exit_code);
+    aff::cli::infer_register(app, exit_code);
+    aff::cli::judge_register(app, exit_code);
+    aff::cli::engine_register(app, exit_code);
+    aff::cli::rewrite_register(app, exit_code);
+    aff::cli::stats_register(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {

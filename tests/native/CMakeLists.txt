@@ -117,3 +117,9 @@ if(AFF_DEBIAN_PYTHON)
                    "${AFF_SAM_MODELS}")
   set_tests_properties(segment_cli PROPERTIES LABELS integration)
 endif()
+
+# Suites of later features register themselves in register_<feature>.cmake beside this file.
+file(GLOB aff_register_files ${CMAKE_CURRENT_SOURCE_DIR}/register_*.cmake)
+foreach(f IN LISTS aff_register_files)
+  include(${f})
+endforeach()

@@ -8,3 +8,9 @@ if(AFF_NODE)
                    ${AFF_WASM_ENGINE_JS} ${CMAKE_SOURCE_DIR}/assets/sample)
   set_tests_properties(native_vs_wasm PROPERTIES LABELS golden)
 endif()
+
+# Suites of later features register themselves in register_<feature>.cmake beside this file.
+file(GLOB aff_register_files ${CMAKE_CURRENT_SOURCE_DIR}/register_*.cmake)
+foreach(f IN LISTS aff_register_files)
+  include(${f})
+endforeach()

@@ -1,0 +1,144 @@
+// review.h - review decisions: the journal's lines, the state they replay into, the sample list's
+// filters and sorting, and the curated selection an export keeps. Pure functions and values; the
+// journal FILE (append, fsync, lock) lives in native/, the UI in shared/.
+//
+// Format: docs/formats.md "Review decisions journal, version 1". One decision a line, appended to
+// DATASET/review/decisions.jsonl; a line SETS one target (a whole sample, or one answer item of it) to
+// a verdict, a note and optionally a fixed mask. Replay = the last line per target wins (undo and redo
+// are new lines restoring the earlier value; nothing is ever rewritten in place).
+//
+// Conventions: `item` -1 is the whole sample; k >= 0 is the k-th answer item of the prediction (the
+// order of the predictions' `items` / `item_masks`). Masks are COCO RLE of the sample's size. Times are
+// milliseconds since the Unix epoch (UTC). `seq` is assigned by the journal writer: 1, 2, 3... in
+// file order.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include "aff/rle.h"
+#include "aff/status.h"
+
+namespace aff {
+
+inline constexpr int review_format_version = 1;
+
+enum class verdict { none, accept, reject, needs_fix };  // none: cleared (undecided)
+const char* verdict_name(verdict v);                    // "none" | "accept" | "reject" | "needs_fix"
+std::optional<verdict> verdict_parse(std::string_view s);
+
+struct decision {
+    int64_t seq = 0;          // assigned by the writer (0 before)
+    std::string id;           // sample id
+    int item = -1;            // -1 whole sample; k an answer item
+    verdict v = verdict::none;
+    std::string note;
+    std::optional<rle> mask;  // a fixed mask for the target (original size)
+    std::string mask_source;  // how it was made: "sam", "sam2", "grabcut", "brush", "" ...
+    std::string user;         // who ("" unknown)
+    int64_t time_ms = 0;      // when
+    std::string client;       // which tab / window wrote it
+    std::string extra_json;   // unknown fields, kept verbatim ("" none)
+};
+
+// One journal line (no trailing newline), fields in a stable order; and its parser (errors carry the
+// column and field).
+std::string decision_to_json(const decision& d);
+result<decision> decision_parse(std::string_view line);
+
+// The current value of one target.
+struct target_state {
+    verdict v = verdict::none;
+    std::string note;
+    std::optional<rle> mask;
+    std::string mask_source, user;
+    int64_t seq = 0, time_ms = 0;
+};
+
+// What a sample's decisions amount to, for the list and the filters.
+enum class review_status { undecided, accepted, rejected, needs_fix, fixed, partial };
+const char* review_status_name(review_status s);  // "undecided" | "accepted" | ... | "partial"
+
+struct sample_review {
+    target_state sample;                // item -1
+    std::map<int, target_state> items;  // item k >= 0 (only decided ones)
+    review_status status() const;
+};
+
+// The replayed journal. apply() is last-writer-wins by target; seq orders (a line with a seq not above
+// the last applied one is still applied: the file order is the truth).
+class review_state {
+public:
+    void apply(const decision& d);
+    const sample_review* find(std::string_view id) const;
+    review_status status(std::string_view id) const;  // undecided when unknown
+    int64_t last_seq() const { return last_seq_; }
+    size_t decided_count() const;  // samples whose status is not undecided
+    const std::unordered_map<std::string, sample_review>& all() const { return by_id_; }
+
+private:
+    std::unordered_map<std::string, sample_review> by_id_;
+    int64_t last_seq_ = 0;
+};
+
+// Replays journal text (the whole file). A torn LAST line (no newline and unparseable: a writer killed
+// mid-line) is ignored and counted in `torn_tail`; any other bad line is skipped and reported with its
+// 1-based line number in `problems` (never fatal: a journal is never discarded).
+struct replay_report {
+    size_t lines = 0, applied = 0;
+    bool torn_tail = false;
+    size_t valid_bytes = 0;  // the length of the prefix that ends with the last complete line
+    std::vector<error> problems;
+};
+review_state journal_replay(std::string_view text, replay_report* report = nullptr);
+
+// ---- the sample list ----------------------------------------------------------------------------
+
+struct sample_row {
+    std::string id, object, part, affordance, instruction, judge;  // judge: a verdict name or ""
+    double iou = -1;     // vs GT; < 0 unknown
+    double reward = -1;  // total reward; < 0 unknown (rewards are >= 0)
+    int items = 0;       // answer items of the prediction
+};
+
+enum class sort_key { dataset_order, id, iou, reward, status, object, affordance };
+struct list_filter {
+    uint32_t statuses = 0;  // bit (1 << int(review_status)); 0 = any
+    double iou_min = 0, iou_max = 1;  // applied only when iou_set
+    bool iou_set = false;
+    std::string object, affordance, judge;  // exact match when not empty
+    std::string text;  // case-insensitive substring of id, instruction, object, part or affordance
+    sort_key key = sort_key::dataset_order;
+    bool descending = false;
+};
+// Indices into `rows` that pass the filter, in the requested order (stable: ties keep dataset order;
+// unknown IoU/reward sort last either way).
+std::vector<int> list_select(const std::vector<sample_row>& rows, const review_state& state, const list_filter& f);
+
+// ---- the curated selection (what `affordance export` keeps) ---------------------------------------
+//
+// Rules (docs/formats.md "Curated export"):
+//  - a sample whose own verdict is reject is left out;
+//  - a sample-level fixed mask (verdict accept or needs_fix with a mask) is the sample's mask;
+//  - else each item's effective verdict is its own, or the sample's when it has none; an item is kept
+//    when that is accept (its fixed mask when it has one, else its predicted item mask) or when it has a
+//    fixed mask and verdict needs_fix;
+//  - a sample accepted with no items kept and no item masks keeps the prediction's union mask;
+//  - a sample is kept when it has a mask from the rules above; needs_fix without a fixed mask is
+//    left out (it still needs work).
+struct curated {
+    bool keep = false;
+    std::vector<rle> masks;     // what to export: their union is the curated mask
+    std::vector<int> items;     // the items kept (-1 for a sample-level mask)
+    bool fixed = false;         // any mask came from a fix
+    review_status status = review_status::undecided;
+};
+// `item_masks` are the prediction's per-item masks (may be empty), `union_masks` its `masks`.
+curated curate(const sample_review* r, const std::vector<rle>& item_masks, const std::vector<rle>& union_masks);
+
+}  // namespace aff

@@ -1,0 +1,1 @@
+// chat.cpp - see aff/chat.h (implementation pending)

@@ -1,0 +1,1 @@
+// judge.cpp - see aff/judge.h (implementation pending)

@@ -1,0 +1,1 @@
+// overlay.cpp - see aff/overlay.h (implementation pending)

@@ -1,0 +1,1 @@
+// prompt.cpp - see aff/prompt.h (implementation pending)

@@ -1,0 +1,1 @@
+// review.cpp - see aff/review.h (implementation pending)
