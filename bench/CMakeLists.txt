@@ -46,3 +46,8 @@ if(AFF_HAVE_ORT)
 else()
   message(STATUS "ONNX Runtime not found (run tools/setup.sh): bench_sam is not built")
 endif()
+
+# The OpenAI-compatible HTTP client alone: requests/s and client CPU at 64 in flight (bench/bench_net.py
+# runs it against tests/native/openai_server.py).
+add_executable(bench_net bench_net.cpp)
+target_link_libraries(bench_net PRIVATE aff_net)

@@ -2,7 +2,8 @@
 # Installs what is missing, builds the native CLI, and runs the bundled sample end to end:
 #   1. the recorded masks of assets/sample/predictions.jsonl, scored as they are;
 #   2. the recorded responses (answers in 840x840 model space) -> `affordance segment` with GrabCut
-#      (weight-free, OpenCV) -> masks -> `affordance eval`.
+#      (weight-free, OpenCV) -> masks -> `affordance eval`;
+#   3. the data engine loop (`affordance engine`) on the recorded responses with the geometric judge.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tools/setup.sh --native
@@ -20,3 +21,15 @@ build/bin/affordance segment --data assets/sample --pred assets/sample/predictio
   --out build/demo/segmented.jsonl
 echo "\$ build/bin/affordance eval --data assets/sample --pred build/demo/segmented.jsonl"
 build/bin/affordance eval --data assets/sample --pred build/demo/segmented.jsonl
+echo
+echo "== 3. the data engine loop: recorded responses -> GrabCut -> eval + reward -> the geometric judge -> a review queue"
+echo "   (no network: no endpoint is configured, so infer replays the recorded responses and the judge is geometric@1)"
+rm -rf build/demo/engine
+cat > build/demo/engine.json <<JSON
+{"format": "affordance-studio/engine", "version": 1, "work_dir": "engine",
+ "infer": {"recorded": "$PWD/assets/sample/predictions.jsonl"},
+ "segment": {"segmenter": "grabcut"}, "reward": {"profile": "reference"},
+ "judge": {"policy": "accept=7,reject=3"}}
+JSON
+echo "\$ build/bin/affordance engine --data assets/sample --config build/demo/engine.json"
+build/bin/affordance engine --data assets/sample --config build/demo/engine.json

@@ -13,3 +13,10 @@ target_link_options(affordance_engine PRIVATE
   -sWASM_ASYNC_COMPILATION=1
   -sENVIRONMENT=web,node
 )
+
+# The review studio in the browser (web/studio): Dear ImGui + WebGL2, bundled into ${CMAKE_BINARY_DIR}/studio.
+if(AFF_HAVE_IMGUI)
+  add_subdirectory(studio)
+else()
+  message(STATUS "web/studio: Dear ImGui sources missing (run tools/setup.sh): the browser studio is not built")
+endif()

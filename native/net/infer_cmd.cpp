@@ -1,9 +1,398 @@
-// infer_cmd.cpp - `affordance infer` (placeholder: being written).
+// infer_cmd.cpp - `affordance infer`: stage 1 against an OpenAI-compatible server (or recorded
+// responses), one predictions line per sample (docs/engine.md, "affordance infer").
+//
+// Flow: load the dataset; open OUT (keeping its complete lines, dropping a torn tail) and skip the
+// (id, sample) pairs it already holds; build each request on the client's prep threads (decode the
+// image, prepare it as the reasoner saw it -- the 840x840 squash by default --, render the versioned
+// prompt, base64 the image into a data URL); send with N in flight; append each answer as it arrives
+// (fsync'ed). A request that fails after its retries writes nothing: a rerun tries it again.
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <unordered_map>
+
+#include "aff/chat.h"
+#include "aff/dataset.h"
+#include "aff/geometry.h"
+#include "aff/image.h"
+#include "aff/prompt.h"
+#include "aff/response.h"
 #include "cli/commands.h"
-namespace aff::cli {
-void infer_register(CLI::App& app, int& exit_code) {
-    auto* sub = app.add_subcommand("infer", "(not built yet)");
-    sub->callback([&exit_code] { std::fprintf(stderr, "affordance infer: not available in this build\n"); exit_code = 2; });
+#include "io/dataset_io.h"
+#include "io/files.h"
+#include "net/infer_run.h"
+#include "net/net_common.h"
+
+namespace aff::net {
+
+namespace {
+
+ojson num(double v) {
+    if (v == double(int64_t(v))) return ojson(int64_t(v));
+    return ojson(v);
 }
+
+// The key of one unit of work in OUT.
+std::string unit_key(const std::string& id, int k) { return id + "\x1f" + std::to_string(k); }
+
+}  // namespace
+
+result<infer_summary> infer_run(const infer_options& o) {
+    infer_summary sum;
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool recorded = !o.recorded.empty();
+    if (o.api.endpoint.empty() && !recorded)
+        return make_error(errc::invalid_argument,
+                          "no model to ask: give --endpoint URL (an OpenAI-compatible server, e.g. "
+                          "http://127.0.0.1:8000/v1) or --recorded FILE (a predictions file with responses to "
+                          "replay)");
+    if (!o.api.endpoint.empty() && recorded)
+        return make_error(errc::invalid_argument,
+                          "give either --endpoint or --recorded, not both (--recorded replays a file without "
+                          "asking any server)");
+    if (!recorded && o.api.model.empty())
+        return make_error(errc::invalid_argument, "--model is required with --endpoint (the name the server serves)");
+    if (o.samples < 1) return make_error(errc::invalid_argument, "--samples must be at least 1");
+
+    result<native::dataset> ds = native::dataset_load(o.data);
+    if (!ds) return ds.error();
+
+    result<const prompt_template*> tpl = prompt_find(o.prompt);
+    if (!tpl) return tpl.error();
+    const prompt_template& t = *tpl.value();
+    const std::string prompt_key(t.key);
+
+    reasoner_image_options ro;
+    if (o.resize == "squash840" || o.resize == "squash") {
+        ro.resize = reasoner_resize::squash;
+    } else if (o.resize == "smart" || o.resize == "smart_resize") {
+        ro.resize = reasoner_resize::smart_resize;
+    } else {
+        return make_error(errc::invalid_argument, "--resize must be squash840 or smart, not '" + o.resize + "'",
+                          "resize");
+    }
+    const std::string resize_name = ro.resize == reasoner_resize::squash ? "squash840" : "smart";
+
+    // OUT: what is done, and whether it was written by a compatible run.
+    jsonl_appender out;
+    std::vector<ojson> kept;
+    bool torn = false;
+    if (status st = out.open(o.out, &kept, &torn); !st) return st.error();
+    std::set<std::string> done;
+    for (size_t i = 0; i < kept.size(); ++i) {
+        const ojson& j = kept[i];
+        const std::string id = json_id(j);
+        auto mismatch = [&](const std::string& what) {
+            error e = make_error(errc::invalid_argument,
+                                 "line " + std::to_string(i + 1) + " (sample '" + id + "') " + what +
+                                     ": this file was written by another run; write to another --out, or delete it");
+            e.file = o.out;
+            return e;
+        };
+        if (!ds->index.count(id)) return mismatch("names a sample the dataset lacks");
+        const std::string src = j.value("source", std::string("model"));
+        if (recorded != (src == "recorded"))
+            return mismatch(recorded ? "holds a model's answer, not a recorded one"
+                                     : "holds a recorded response, not a model's answer");
+        if (!recorded) {
+            if (j.value("prompt", std::string()) != prompt_key)
+                return mismatch("used prompt '" + j.value("prompt", std::string()) + "', not '" + prompt_key + "'");
+            if (j.value("model", std::string()) != o.api.model)
+                return mismatch("was answered by model '" + j.value("model", std::string()) + "', not '" +
+                                o.api.model + "'");
+            if (j.value("resize", std::string()) != resize_name)
+                return mismatch("used --resize " + j.value("resize", std::string()) + ", not " + resize_name);
+        }
+        done.insert(unit_key(id, j.value("sample", 0)));
+    }
+    sum.resumed = done.size();
+    if (torn) std::fprintf(stderr, "note: %s ended in a torn line (a killed run): it was dropped\n", o.out.c_str());
+    if (!done.empty())
+        std::fprintf(stderr, "resuming: %zu line(s) already in %s are kept\n", done.size(), o.out.c_str());
+
+    // ---- replay --------------------------------------------------------------------------------
+    if (recorded) {
+        result<std::string> text = native::file_read(o.recorded);
+        if (!text) return text.error();
+        std::unordered_map<std::string, ojson> rec;
+        std::optional<error> bad;
+        native::for_each_line(*text, [&](int64_t n, std::string_view l) {
+            ojson j = ojson::parse(l, nullptr, false);
+            if (j.is_discarded() || !j.is_object()) {
+                bad = make_error(errc::parse_error, "not a JSON object line");
+                bad->file = o.recorded;
+                bad->line = n;
+                return false;
+            }
+            const std::string id = json_id(j);
+            if (id.empty() || !j.contains("response") || !j["response"].is_string()) {
+                bad = make_error(errc::missing_field, "a recorded line needs 'id' and a string 'response'", "response");
+                bad->file = o.recorded;
+                bad->line = n;
+                return false;
+            }
+            rec.emplace(id, std::move(j));
+            return true;
+        });
+        if (bad) return *bad;
+        std::fprintf(stderr, "affordance infer: no server: replaying the recorded responses of %s\n",
+                     o.recorded.c_str());
+        if (o.samples > 1)
+            std::fprintf(stderr, "note: --samples %d ignored: a recorded file holds one response per sample\n",
+                         o.samples);
+        for (const sample& s : ds->samples) {
+            ++sum.total;
+            if (done.count(unit_key(s.id, 0))) continue;
+            auto it = rec.find(s.id);
+            if (it == rec.end()) {
+                sum.missing.push_back(s.id);
+                continue;
+            }
+            const ojson& r = it->second;
+            ojson line;
+            line["id"] = s.id;
+            line["response"] = r["response"];
+            line["coords"] = r.value("coords", std::string("model840"));
+            line["prompt"] = r.contains("prompt") && r["prompt"].is_string() ? r["prompt"] : ojson("unknown");
+            if (r.contains("resize")) line["resize"] = r["resize"];
+            if (r.contains("model")) line["model"] = r["model"];
+            line["source"] = "recorded";
+            line["recorded_from"] = o.recorded;
+            if (status st = out.append(line); !st) return st.error();
+            ++sum.written;
+        }
+        sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return sum;
+    }
+
+    // ---- ask the server ------------------------------------------------------------------------
+    struct unit {
+        size_t sample;
+        int k;
+    };
+    std::vector<unit> units;
+    for (size_t i = 0; i < ds->samples.size(); ++i)
+        for (int k = 0; k < o.samples; ++k) {
+            ++sum.total;
+            if (!done.count(unit_key(ds->samples[i].id, k))) units.push_back({i, k});
+        }
+    if (o.samples > 1 && o.temperature == 0)
+        std::fprintf(stderr, "note: --samples %d at --temperature 0 asks for the same greedy answer %d times\n",
+                     o.samples, o.samples);
+
+    // The data URL of a prepared image, shared by the K units of a sample and by the samples of one image
+    // (consecutive in most datasets): a small cache keyed by the image path and size.
+    std::mutex cache_mu;
+    std::map<std::string, std::pair<size_t, std::shared_ptr<const std::string>>> cache;  // key -> (use, url)
+    size_t use = 0;
+    auto image_url = [&](const sample& s, size_t) -> result<std::shared_ptr<const std::string>> {
+        const std::string key = s.image + "\x1f" + std::to_string(s.width) + "x" + std::to_string(s.height);
+        {
+            std::lock_guard<std::mutex> lk(cache_mu);
+            if (auto it = cache.find(key); it != cache.end()) {
+                it->second.first = ++use;
+                return it->second.second;
+            }
+        }
+        const std::string path = native::path_join(ds->dir, s.image);
+        result<std::string> bytes = native::file_read(path);
+        if (!bytes) return bytes.error();
+        result<rgb_image> im = image_decode_rgb(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(),
+                                                400'000'000);
+        if (!im) {
+            error e = im.error();
+            e.file = path;
+            return e;
+        }
+        if (im->width != s.width || im->height != s.height)
+            return io_error(path, "the image is " + std::to_string(im->width) + "x" + std::to_string(im->height) +
+                                      " but sample '" + s.id + "' says " + std::to_string(s.width) + "x" +
+                                      std::to_string(s.height) + ": fix its width/height in samples.jsonl");
+        result<reasoner_image> ri = reasoner_image_prepare(*im, ro);
+        if (!ri) return ri.error();
+        auto url = std::make_shared<const std::string>(data_url_make(ri->mime, ri->bytes));
+        std::lock_guard<std::mutex> lk(cache_mu);
+        cache[key] = {++use, url};
+        if (cache.size() > 16)  // drop the least recently used
+            cache.erase(std::min_element(cache.begin(), cache.end(), [](const auto& a, const auto& b) {
+                return a.second.first < b.second.first;
+            }));
+        return url;
+    };
+
+    const std::string url = chat_url(o.api.endpoint);
+    http_client client(api_options_http(o.api, "infer"));
+    auto build = [&](size_t i) -> http_request {
+        http_request r;
+        r.url = url;
+        const sample& s = ds->samples[units[i].sample];
+        prompt_vars v;
+        v.instruction = s.instruction;
+        if (v.instruction.empty() && !s.object.empty() && !s.affordance.empty())
+            v.instruction = prompt_agd20k_query(s.object, s.affordance);  // AGD20K-style sample
+        result<std::string> text = prompt_render(t, v);
+        if (!text) {
+            r.error = "sample '" + s.id + "': " + error_string(text.error());
+            return r;
+        }
+        result<std::shared_ptr<const std::string>> img = image_url(s, units[i].sample);
+        if (!img) {
+            r.error = "sample '" + s.id + "': " + error_string(img.error());
+            return r;
+        }
+        chat_request rq;
+        rq.model = o.api.model;
+        rq.system = std::string(t.system);
+        rq.image_urls = {**img};
+        rq.text = *text;
+        rq.temperature = o.temperature;
+        rq.max_tokens = o.max_tokens;
+        if (o.seed >= 0) rq.seed = o.seed + units[i].k;
+        result<std::string> body = chat_request_json(rq);
+        if (!body) {
+            r.error = "sample '" + s.id + "': " + error_string(body.error());
+            return r;
+        }
+        r.body = std::move(*body);
+        return r;
+    };
+    std::optional<error> fatal;
+    auto on_done = [&](size_t i, const http_outcome& res) -> bool {
+        const sample& s = ds->samples[units[i].sample];
+        if (!res.ok) {
+            sum.failures.push_back(s.id + (o.samples > 1 ? "#" + std::to_string(units[i].k) : "") + ": " + res.error);
+            return true;
+        }
+        result<chat_response> cr = chat_response_parse(res.body);
+        if (!cr || cr->choices.empty()) {  // cannot happen: the client's check passed
+            sum.failures.push_back(s.id + ": unusable body");
+            return true;
+        }
+        const chat_choice& c = cr->choices[0];
+        result<reasoner_image_plan> plan = reasoner_image_plan_make({s.width, s.height}, ro);
+        ojson line;
+        line["id"] = s.id;
+        line["response"] = c.content;
+        if (plan && plan->coords == "model840") {
+            line["coords"] = "model840";
+        } else if (plan) {
+            // smart_resize: the answer is in the sent image's pixels (w' x h'), a space predictions v1 has no
+            // name for; the items are written mapped to ORIGINAL pixels and `coords` describes them.
+            line["coords"] = "original";
+            line["answer_space"] = plan->coords;
+            response rp = response_parse(c.content);
+            ojson items = ojson::array();
+            if (rp.answer.state != block_state::none && rp.parsed.json_ok)
+                for (const answer_item& a : rp.parsed.items) {
+                    ojson it = ojson::object();
+                    if (a.bbox_ok) {
+                        box b = box_model_to_original(a.bbox, plan->original, plan->answer_space);
+                        it["bbox_2d"] = {num(b.x1), num(b.y1), num(b.x2), num(b.y2)};
+                    }
+                    if (a.point_ok) {
+                        point p = point_model_to_original(a.point, plan->original, plan->answer_space);
+                        it["point_2d"] = {num(p.x), num(p.y)};
+                    }
+                    if (a.affordance_ok) it["affordance"] = a.affordance;
+                    items.push_back(it);
+                }
+            line["items"] = items;
+            line["items_coords"] = "original";
+        }
+        line["prompt"] = prompt_key;
+        line["resize"] = resize_name;
+        line["model"] = o.api.model;
+        if (!cr->model.empty() && cr->model != o.api.model) line["served_model"] = cr->model;
+        if (o.samples > 1) line["sample"] = units[i].k;
+        line["temperature"] = o.temperature;
+        line["timing"] = {{"ms", int64_t(res.ms + 0.5)}, {"attempts", res.attempts}};
+        if (!res.retried.empty()) line["timing"]["retried"] = res.retried;
+        if (cr->has_usage)
+            line["usage"] = {{"prompt_tokens", cr->usage.prompt_tokens},
+                             {"completion_tokens", cr->usage.completion_tokens},
+                             {"total_tokens", cr->usage.total_tokens}};
+        if (!c.finish_reason.empty()) line["finish_reason"] = c.finish_reason;
+        if (!c.reasoning.empty()) line["reasoning_content"] = c.reasoning;
+        line["source"] = "model";
+        if (status st = out.append(line); !st) {
+            fatal = st.error();
+            return false;
+        }
+        ++sum.written;
+        return true;
+    };
+    sum.http = client.run(units.size(), build, on_done, chat_body_problem);
+    if (fatal) return *fatal;
+    sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return sum;
+}
+
+std::string http_summary_text(const http_stats& h) {
+    std::string s = std::to_string(h.attempts) + " attempts, " + std::to_string(h.retries) + " retries";
+    std::string f;
+    for (int k = 1; k < 9; ++k)
+        if (h.faults[k]) f += (f.empty() ? "" : ", ") + std::string(http_fault_name(http_fault(k))) + " " +
+                              std::to_string(h.faults[k]);
+    if (!f.empty()) s += " (" + f + ")";
+    return s;
+}
+
+int infer_print(const infer_options& o, const result<infer_summary>& r) {
+    if (!r) {
+        print_error(r.error());
+        return r.error().code == errc::invalid_argument ? 2 : 1;
+    }
+    const infer_summary& s = *r;
+    const double rate = s.wall_s > 0 ? double(s.http.done) / s.wall_s : 0;
+    std::fprintf(stderr,
+                 "affordance infer: %zu/%zu line(s) in %s (%zu new, %zu kept from before)%s; %zu failed; %.2f s, "
+                 "%.1f req/s; %s\n",
+                 s.resumed + s.written, s.total, o.out.c_str(), s.written, s.resumed,
+                 o.recorded.empty() ? "" : " (recorded responses)", s.failures.size(), s.wall_s, rate,
+                 o.recorded.empty() ? http_summary_text(s.http).c_str() : "no requests");
+    if (!s.missing.empty()) {
+        std::string ids;
+        for (size_t i = 0; i < s.missing.size() && i < 10; ++i) ids += (i ? ", " : "") + s.missing[i];
+        std::fprintf(stderr, "note: %zu sample(s) have no recorded response and are left out: %s%s\n",
+                     s.missing.size(), ids.c_str(), s.missing.size() > 10 ? ", ..." : "");
+    }
+    for (size_t i = 0; i < s.failures.size() && i < 20; ++i) std::fprintf(stderr, "failed: %s\n", s.failures[i].c_str());
+    if (!s.failures.empty()) {
+        std::fprintf(stderr, "%zu request(s) failed and wrote nothing: rerun the same command to retry them\n",
+                     s.failures.size());
+        return 1;
+    }
+    return 0;
+}
+
+}  // namespace aff::net
+
+namespace aff::cli {
+
+void infer_register(CLI::App& app, int& exit_code) {
+    auto o = std::make_shared<net::infer_options>();
+    CLI::App* c = app.add_subcommand(
+        "infer", "Stage 1: ask an OpenAI-compatible server (or replay recorded responses) for each sample's answer");
+    c->add_option("--data", o->data, "Dataset folder (samples.jsonl; images relative to it)")->required();
+    c->add_option("--out", o->out, "Predictions JSONL to append to (a rerun skips the samples it holds)")->required();
+    net::api_options_add(c, o->api, false);
+    c->add_option("--samples", o->samples, "Answers per sample (K > 1 writes 'sample': 0..K-1)")->capture_default_str();
+    c->add_option("--temperature", o->temperature, "Sampling temperature (0: greedy, as the reference)")
+        ->capture_default_str();
+    c->add_option("--max-tokens", o->max_tokens, "max_tokens per answer")->capture_default_str();
+    c->add_option("--seed", o->seed, "Request seed (answer k gets seed+k; -1: none)")->capture_default_str();
+    c->add_option("--prompt", o->prompt, "Prompt template id or id@version")->capture_default_str();
+    c->add_option("--resize", o->resize,
+                  "How the image is sent: squash840 (840x840, aspect ignored, as the reference) or smart "
+                  "(Qwen2.5-VL smart_resize)")
+        ->capture_default_str();
+    c->add_option("--recorded", o->recorded,
+                  "Replay this predictions file's responses instead of asking a server (no --endpoint)");
+    c->callback([o, &exit_code] { exit_code = net::infer_print(*o, net::infer_run(*o)); });
+}
+
 }  // namespace aff::cli

@@ -15,6 +15,12 @@
 
 namespace aff {
 
+// One 8-bit RGB colour (overlays, the judge's rendering).
+struct rgb8 {
+    uint8_t r = 0, g = 0, b = 0;
+    friend bool operator==(const rgb8&, const rgb8&) = default;
+};
+
 // An 8-bit RGB image, row-major, 3 bytes per pixel.
 struct rgb_image {
     int width = 0, height = 0;
