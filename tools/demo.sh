@@ -33,3 +33,8 @@ cat > build/demo/engine.json <<JSON
 JSON
 echo "\$ build/bin/affordance engine --data assets/sample --config build/demo/engine.json"
 build/bin/affordance engine --data assets/sample --config build/demo/engine.json
+echo
+echo "== next: review the queue in the browser (build the studio with tools/build.sh wasm; decisions go into the"
+echo "   dataset folder, so review a copy):"
+echo "   cp -r assets/sample build/demo/review-sample"
+echo "   build/bin/affordance review --data build/demo/review-sample --pred build/demo/engine/queue.jsonl"

@@ -13,6 +13,7 @@ namespace aff {
 using detail::jnode;
 using detail::json_doc;
 using detail::jtype;
+using detail::jtype_name;
 
 // ---- base64 ----------------------------------------------------------------------------------------
 
@@ -399,26 +400,6 @@ error field_error(errc code, std::string field, std::string msg, const jnode* at
     error e = make_error(code, std::move(msg), std::move(field));
     if (at) e.column = int64_t(at->offset);
     return e;
-}
-
-const char* jtype_name(jtype t) {
-    switch (t) {
-        case jtype::null:
-            return "null";
-        case jtype::boolean:
-            return "a boolean";
-        case jtype::integer:
-            return "an integer";
-        case jtype::number:
-            return "a number";
-        case jtype::string:
-            return "a string";
-        case jtype::array:
-            return "an array";
-        case jtype::object:
-            return "an object";
-    }
-    return "?";
 }
 
 }  // namespace

@@ -662,4 +662,24 @@ std::string json_lite_dump(const json_doc& doc, const jnode& n) {
     return out;
 }
 
+const char* jtype_name(jtype t) {
+    switch (t) {
+        case jtype::null:
+            return "null";
+        case jtype::boolean:
+            return "a boolean";
+        case jtype::integer:
+            return "an integer";
+        case jtype::number:
+            return "a number";
+        case jtype::string:
+            return "a string";
+        case jtype::array:
+            return "an array";
+        case jtype::object:
+            return "an object";
+    }
+    return "?";
+}
+
 }  // namespace aff::detail

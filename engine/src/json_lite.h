@@ -16,6 +16,8 @@
 namespace aff::detail {
 
 enum class jtype : uint8_t { null, boolean, integer, number, string, array, object };
+// "null", "a boolean", "an integer", "a number", "a string", "an array", "an object" (for messages).
+const char* jtype_name(jtype t);
 
 struct jnode {
     jtype type = jtype::null;

@@ -13,6 +13,7 @@ namespace aff {
 using detail::jnode;
 using detail::json_doc;
 using detail::jtype;
+using detail::jtype_name;
 
 // ---- Overlay ---------------------------------------------------------------------------------------
 
@@ -190,26 +191,6 @@ error verr(errc code, std::string msg, std::string field, int64_t column) {
     error e = make_error(code, std::move(msg), std::move(field));
     e.column = column;
     return e;
-}
-
-const char* jtype_name(jtype t) {
-    switch (t) {
-        case jtype::null:
-            return "null";
-        case jtype::boolean:
-            return "a boolean";
-        case jtype::integer:
-            return "an integer";
-        case jtype::number:
-            return "a number";
-        case jtype::string:
-            return "a string";
-        case jtype::array:
-            return "an array";
-        case jtype::object:
-            return "an object";
-    }
-    return "?";
 }
 
 std::string lower_trim(std::string_view s) {
