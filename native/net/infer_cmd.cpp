@@ -76,6 +76,17 @@ result<infer_summary> infer_run(const infer_options& o) {
                           "resize");
     }
     const std::string resize_name = ro.resize == reasoner_resize::squash ? "squash840" : "smart";
+    if (o.image_format == "png") {
+        ro.encoding = image_encoding::png;
+    } else if (o.image_format == "jpeg" || o.image_format == "jpg") {
+        ro.encoding = image_encoding::jpeg;
+        if (o.jpeg_quality < 1 || o.jpeg_quality > 100)
+            return make_error(errc::invalid_argument, "--jpeg-quality must be 1..100", "jpeg_quality");
+        ro.jpeg_quality = o.jpeg_quality;
+    } else {
+        return make_error(errc::invalid_argument, "--image-format must be png or jpeg, not '" + o.image_format + "'",
+                          "image_format");
+    }
 
     // OUT: what is done, and whether it was written by a compatible run.
     jsonl_appender out;
@@ -305,6 +316,7 @@ result<infer_summary> infer_run(const infer_options& o) {
         }
         line["prompt"] = prompt_key;
         line["resize"] = resize_name;
+        line["image_format"] = image_encoding_name(ro.encoding);
         line["model"] = o.api.model;
         if (!cr->model.empty() && cr->model != o.api.model) line["served_model"] = cr->model;
         if (o.samples > 1) line["sample"] = units[i].k;
@@ -389,6 +401,12 @@ void infer_register(CLI::App& app, int& exit_code) {
     c->add_option("--resize", o->resize,
                   "How the image is sent: squash840 (840x840, aspect ignored, as the reference) or smart "
                   "(Qwen2.5-VL smart_resize)")
+        ->capture_default_str();
+    c->add_option("--image-format", o->image_format,
+                  "How the image is encoded in the request: png (lossless, the reference's pixels) or jpeg "
+                  "(much faster to encode for photos; lossy)")
+        ->capture_default_str();
+    c->add_option("--jpeg-quality", o->jpeg_quality, "JPEG quality 1..100 (with --image-format jpeg)")
         ->capture_default_str();
     c->add_option("--recorded", o->recorded,
                   "Replay this predictions file's responses instead of asking a server (no --endpoint)");

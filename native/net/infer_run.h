@@ -19,6 +19,8 @@ struct infer_options {
     int64_t seed = -1;           // -1: no seed sent
     std::string prompt = "affordance-r1/eval";
     std::string resize = "squash840";
+    std::string image_format = "png";  // png (lossless, as the reference's pixels) | jpeg
+    int jpeg_quality = 90;
 };
 
 struct infer_summary {

@@ -306,6 +306,38 @@ def infer_sends_the_reference_prompt_and_the_squashed_image():
     assert checked_pixels == 2
 
 
+def jpeg_size(data):  # (width, height) from the SOF0/SOF2 segment of a baseline/progressive JPEG
+    assert data[:2] == b"\xff\xd8", "not a JPEG (no SOI marker)"
+    i = 2
+    while i < len(data):
+        assert data[i] == 0xFF, f"bad marker at {i}"
+        m, n = data[i + 1], int.from_bytes(data[i + 2:i + 4], "big")
+        if m in (0xC0, 0xC2):
+            return int.from_bytes(data[i + 7:i + 9], "big"), int.from_bytes(data[i + 5:i + 7], "big")
+        i += 2 + n
+    raise AssertionError("no SOF segment")
+
+
+@case
+def infer_can_send_jpeg():
+    picked = [BY_ID["mug_handle"], BY_ID["knife_blade"]]
+    data = subset("jpeg_in", picked)
+    with Server({"rules": normal_rules()}, "jpeg") as srv:
+        out = os.path.join(TMP, "jpeg.jsonl")
+        run("infer", "--data", data, "--endpoint", srv.url, "--model", "aff-r1", "--out", out,
+            "--image-format", "jpeg", "--jpeg-quality", "85", check=0)
+        log = srv.log()
+    assert sorted(l["id"] for l in read_jsonl(out)) == sorted(s["id"] for s in picked)
+    assert all(l["image_format"] == "jpeg" for l in read_jsonl(out))
+    for rec in log:
+        url = user_parts(rec["body"])[0]["image_url"]["url"]
+        assert url.startswith("data:image/jpeg;base64,"), url[:40]
+        assert jpeg_size(base64.b64decode(url.split(",", 1)[1])) == (840, 840)
+    p = run("infer", "--data", data, "--endpoint", "http://127.0.0.1:9/v1", "--model", "m", "--out",
+            os.path.join(TMP, "jpeg_bad.jsonl"), "--image-format", "webp", check=None)
+    assert p.returncode != 0 and "--image-format" in p.stderr, p.stderr
+
+
 @case
 def answers_map_back_to_the_original_image():
     out = os.path.join(TMP, "basic.jsonl")  # from the case above
