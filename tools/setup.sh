@@ -155,4 +155,7 @@ if [ "$want_wasm" = 1 ]; then
       npm install --silent --no-audit --no-fund --ignore-scripts onnxruntime-web@1.30.0 playwright-core@1.66.0 >/dev/null)
   fi
   ln -sfn "node-$node_key" "$root/build/third_party/node"
+  # OpenCV core + imgproc compiled to wasm from Debian's sources (the studio's GrabCut when no SAM model
+  # is configured), cached under build/third_party by version: a warm run does nothing.
+  "$root/tools/build_opencv_wasm.sh"
 fi

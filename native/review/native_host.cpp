@@ -30,6 +30,7 @@
 #include <onnxruntime_cxx_api.h>
 #endif
 
+#include "backends/grabcut.h"
 #include "backends/segmenters.h"
 
 namespace aff::native {
@@ -457,6 +458,94 @@ void native_host::sam_decode(const studio::sam_decode_request& req, std::functio
 #else
         out.error = sam_reason_;
 #endif
+        finish([done = std::move(done), out = std::move(out)]() mutable { done(std::move(out)); });
+    });
+}
+
+// ---- GrabCut ----------------------------------------------------------------------------------------------
+
+struct native_host::grabcut_image {
+    std::string path;
+    std::unique_ptr<grabcut_segmenter> seg;  // holds the decoded RGB image
+    int width = 0, height = 0;
+};
+
+void native_host::grabcut(const studio::grabcut_request& req, std::function<void(studio::grabcut_result)> done) {
+    {
+        std::lock_guard<std::mutex> g(mu_);
+        ++pending_;
+    }
+    sam_->push([this, req, done = std::move(done)]() mutable {
+        studio::grabcut_result out;
+        const auto t0 = std::chrono::steady_clock::now();
+        std::string err;
+        if (!gc_image_ || gc_image_->path != req.image_path) {
+            gc_image_.reset();
+            fetched f = http_do(o_, "GET", req.image_path, nullptr);
+            if (!f.r.ok()) {
+                err = error_text(f.r, req.image_path);
+            } else {
+                int w = 0, h = 0, n = 0;
+                const auto* bytes = reinterpret_cast<const stbi_uc*>(f.r.body.data());
+                stbi_uc* px = stbi_load_from_memory(bytes, int(f.r.body.size()), &w, &h, &n, 3);
+                if (!px) {
+                    err = "cannot decode the image " + req.image_path + ": " +
+                          (stbi_failure_reason() ? stbi_failure_reason() : "?");
+                } else {
+                    auto im = std::make_shared<grabcut_image>();
+                    im->path = req.image_path;
+                    im->seg = grabcut_create();
+                    im->width = w;
+                    im->height = h;
+                    status st = im->seg->set_image(px, w, h, req.image_path);
+                    stbi_image_free(px);
+                    if (!st) err = st.error().message;
+                    else gc_image_ = std::move(im);
+                }
+            }
+        }
+        if (err.empty() && (gc_image_->width != req.width || gc_image_->height != req.height))
+            err = req.image_path + " is " + std::to_string(gc_image_->width) + "x" + std::to_string(gc_image_->height) +
+                  ", not the sample's " + std::to_string(req.width) + "x" + std::to_string(req.height);
+        if (err.empty()) {
+            seg_request sr;
+            if (req.has_box) sr.box = aff::box{req.box[0], req.box[1], req.box[2], req.box[3]};
+            for (size_t k = 0; k < req.labels.size() && 2 * k + 1 < req.points.size(); ++k) {
+                sr.points.push_back({req.points[2 * k], req.points[2 * k + 1]});
+                sr.labels.push_back(req.labels[k]);
+            }
+            result<seg_result> r = gc_image_->seg->segment(sr);
+            if (!r) {
+                err = r.error().message;
+            } else {
+                // The answer as the bounding region of its foreground (an empty 0 x 0 region when none).
+                const mask& m = r->m;
+                int x1 = m.width(), y1 = m.height(), x2 = -1, y2 = -1;
+                for (int y = 0; y < m.height(); ++y) {
+                    const uint8_t* row = m.data() + size_t(y) * size_t(m.width());
+                    for (int x = 0; x < m.width(); ++x)
+                        if (row[x]) {
+                            x1 = std::min(x1, x);
+                            x2 = std::max(x2, x);
+                            y1 = std::min(y1, y);
+                            y2 = std::max(y2, y);
+                        }
+                }
+                if (x2 >= 0) {
+                    out.x0 = x1;
+                    out.y0 = y1;
+                    out.w = x2 - x1 + 1;
+                    out.h = y2 - y1 + 1;
+                    out.mask.resize(size_t(out.w) * size_t(out.h));
+                    for (int y = 0; y < out.h; ++y)
+                        std::memcpy(out.mask.data() + size_t(y) * size_t(out.w),
+                                    m.data() + size_t(y1 + y) * size_t(m.width()) + size_t(x1), size_t(out.w));
+                }
+                out.note = gc_image_->seg->last_note();
+            }
+        }
+        out.error = err;
+        out.millis = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         finish([done = std::move(done), out = std::move(out)]() mutable { done(std::move(out)); });
     });
 }

@@ -1,7 +1,8 @@
 // native_host.h - aff::studio::host (shared/studio/host.h) for the native window: HTTP through cpp-httplib
 // clients on a small worker pool (to the in-process review server), images decoded with stb_image and
 // downscaled with stb_image_resize before they become OpenGL textures, and SAM's decoder in ONNX Runtime
-// on the embedding the server serves (GET /api/embedding, the last few kept in memory).
+// on the embedding the server serves (GET /api/embedding, the last few kept in memory); GrabCut through
+// native/backends/grabcut.h when the server has no SAM model.
 //
 // Threads: workers do the network, decoding and decoder runs; GL calls (texture uploads) and every
 // callback happen on the UI thread inside poll(). Construct, poll and destroy it on the thread that owns
@@ -44,6 +45,10 @@ public:
     std::string sam_unavailable_reason() const override;
     void sam_decode(const studio::sam_decode_request& req,
                     std::function<void(studio::sam_decode_result)> done) override;
+    // GrabCut (the SAM tool's fallback without a SAM model): native/backends/grabcut.h on the image the
+    // server serves, decoded once per image on the SAM worker thread (the last image is kept).
+    std::string grabcut_unavailable_reason() const override { return {}; }
+    void grabcut(const studio::grabcut_request& req, std::function<void(studio::grabcut_result)> done) override;
     void poll() override;
     double now_ms() const override;
     void publish(const std::string& key, const std::string& json) override;
@@ -60,6 +65,8 @@ private:
     std::unique_ptr<pool> io_, sam_;
     std::unique_ptr<decoder> dec_;
     std::string sam_reason_;
+    struct grabcut_image;                       // touched only on the sam_ worker thread
+    std::shared_ptr<grabcut_image> gc_image_;
 
     mutable std::mutex mu_;
     std::deque<std::function<void()>> ready_;  // completions, run by poll()

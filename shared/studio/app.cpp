@@ -63,6 +63,7 @@ const char* help_text =
     "Fixing a mask\n"
     "  S  SAM tool: left click positive, right or Shift+click negative, left drag a box\n"
     "     1-3 choose a candidate, Ctrl+Z undo the last click, Esc clear the clicks (again: leave)\n"
+    "     (without a SAM model on the server: GrabCut on the box and the clicks, one candidate)\n"
     "  B  brush   E  eraser (drag; Ctrl+Z undoes the last stroke)\n"
     "  Enter  save the fixed mask (an accept with that mask)   Esc  leave the tool\n"
     "View\n"
@@ -136,7 +137,7 @@ void app::impl::frame() {
                      ImGuiWindowFlags_NoSavedSettings);
     toolbar();
     if (!s.error().empty()) ImGui::TextColored(red, "%s", s.error().c_str());
-    const float left_w = std::clamp(io.DisplaySize.x * 0.26f, 260.f, 420.f);
+    const float left_w = std::clamp(io.DisplaySize.x * 0.28f, 280.f, 460.f);
     const float right_w = std::clamp(io.DisplaySize.x * 0.28f, 280.f, 460.f);
     ImGui::BeginChild("list", ImVec2(left_w, 0), true);
     list_panel();
@@ -211,10 +212,8 @@ void app::impl::toolbar() {
     const size_t n = s.rows().size(), decided = s.decided();
     char buf[128];
     std::snprintf(buf, sizeof buf, "%zu decided of %zu", decided, n);
-    ImGui::SetNextItemWidth(200);
-    ImGui::ProgressBar(n ? float(decided) / float(n) : 0.f, ImVec2(200, 0), buf);
-    ImGui::SameLine();
-    ImGui::TextDisabled("| %s", s.dataset_name().c_str());
+    ImGui::ProgressBar(n ? float(decided) / float(n) : 0.f, ImVec2(170, 0), buf);
+    if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s", s.dataset_name().c_str());  // the dataset folder
     ImGui::SameLine();
     auto tool_button = [&](const char* label, tool t) {
         const bool on = s.current_tool() == t;
@@ -223,8 +222,6 @@ void app::impl::toolbar() {
         if (on) ImGui::PopStyleColor();
         ImGui::SameLine();
     };
-    ImGui::TextUnformatted("tool:");
-    ImGui::SameLine();
     tool_button("view", tool::view);
     tool_button("SAM (S)", tool::sam);
     tool_button("brush (B)", tool::brush);
@@ -247,8 +244,8 @@ void app::impl::toolbar() {
         swatch("FP", colour_fp);
         swatch("FN", colour_fn);
     }
-    ImGui::SetNextItemWidth(100);
-    ImGui::SliderFloat("opacity", &s.opacity(), 0.f, 1.f, "%.2f");
+    ImGui::SetNextItemWidth(90);
+    ImGui::SliderFloat("##opacity", &s.opacity(), 0.f, 1.f, "opacity %.2f");
     ImGui::SameLine();
     if (ImGui::SmallButton("fit (0)")) s.fit();
     ImGui::SameLine();
@@ -359,12 +356,14 @@ void app::impl::list_panel() {
                           ImGuiTableFlags_ScrollY | ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerV |
                               ImGuiTableFlags_Resizable | ImGuiTableFlags_SizingFixedFit)) {
         ImGui::TableSetupScrollFreeze(0, 1);
-        ImGui::TableSetupColumn("st");
+        // Fixed widths from the font (a digit's advance), so short columns never clip their values.
+        const float cw = ImGui::CalcTextSize("0").x;
+        ImGui::TableSetupColumn("st", ImGuiTableColumnFlags_WidthFixed, cw * 3.5f);
         ImGui::TableSetupColumn("id", ImGuiTableColumnFlags_WidthStretch);
-        ImGui::TableSetupColumn("aff");
-        ImGui::TableSetupColumn("IoU");
-        ImGui::TableSetupColumn("rwd");
-        ImGui::TableSetupColumn("judge");
+        ImGui::TableSetupColumn("aff", ImGuiTableColumnFlags_WidthFixed, cw * 6.5f);
+        ImGui::TableSetupColumn("IoU", ImGuiTableColumnFlags_WidthFixed, cw * 4.5f);
+        ImGui::TableSetupColumn("rwd", ImGuiTableColumnFlags_WidthFixed, cw * 4.f);
+        ImGui::TableSetupColumn("judge", ImGuiTableColumnFlags_WidthFixed, cw * 6.f);
         ImGui::TableHeadersRow();
         ImGuiListClipper clipper;
         clipper.Begin(int(rows.size()));
@@ -570,14 +569,19 @@ void app::impl::sam_panel() {
             ImGui::PopTextWrapPos();
             ImGui::PopStyleColor();
         } else {
+            if (s.sam_uses_grabcut()) ImGui::TextColored(amber, "GrabCut (no SAM model)");
             if (s.sam_seeded())
                 ImGui::TextColored(green, "started from item %d's box and point", s.sam_seed_item());
             else
                 ImGui::TextDisabled(s.selection() >= 0 ? "the selected item has no box or point: click or drag a box"
                                                        : "whole sample selected: click or drag a box");
-            ImGui::Text("clicks %d, steps %zu%s  decode %.0f ms", s.sam_clicks(), s.sam_steps().size(),
-                        s.sam_busy() ? "  (decoding...)" : "", s.sam_decode_ms());
-            if (const sam_step* st = s.sam_top(); st && st->has_result) {
+            ImGui::Text("clicks %d, steps %zu%s  %s %.0f ms", s.sam_clicks(), s.sam_steps().size(),
+                        s.sam_busy() ? (s.sam_uses_grabcut() ? "  (GrabCut running...)" : "  (decoding...)") : "",
+                        s.sam_uses_grabcut() ? "GrabCut" : "decode", s.sam_decode_ms());
+            if (const sam_step* st = s.sam_top(); st && st->has_result && !st->note.empty())
+                ImGui::TextDisabled("%s", st->note.c_str());
+            if (const sam_step* st = s.sam_top();
+                st && st->has_result && st->scores.size() == size_t(st->candidates) && !st->grabcut) {
                 for (int k = 0; k < st->candidates; ++k) {
                     char label[64];
                     std::snprintf(label, sizeof label, "%d: %.3f", k + 1, st->scores[size_t(k)]);
@@ -634,7 +638,7 @@ void app::impl::trace_panel() {
     if (d->has_eval) ImGui::Text("IoU vs GT %.4f  (I %llu, U %llu)", d->iou, static_cast<unsigned long long>(d->intersection),
                                  static_cast<unsigned long long>(d->union_));
     else ImGui::TextDisabled(d->gt ? "IoU: no prediction" : "no GT");
-    if (!d->judge.empty()) ImGui::Text("judge: %s", d->judge.c_str());
+    if (!d->judge.empty()) ImGui::TextWrapped("judge: %s", d->judge.c_str());
     if (d->has_reward && ImGui::TreeNodeEx("reward", ImGuiTreeNodeFlags_DefaultOpen, "reward %.4f", d->reward_total)) {
         for (const auto& [name, value] : d->reward_terms) ImGui::BulletText("%s %s", name.c_str(), value.c_str());
         ImGui::TreePop();

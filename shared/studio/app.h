@@ -55,7 +55,9 @@ public:
     // [x, y, w, h], "texture_size" [w, h], "texture_error", "overlay_size" [w, h]}; sam.{"contract" "sam" |
     // "sam2" | null, "steps", "seeded", "seed_item", "box" [x1, y1, x2, y2] | null, "points" [[x, y,
     // label]...] (original pixels), "editing", "edit_source", "brush_radius"}; journal.{"error", "undo",
-    // "redo"}; "export": {"busy", "report", "error"}.
+    // "redo"}; "export": {"busy", "report", "error"}; sam.{"backend" "sam" | "sam2" | "grabcut" | null (what
+    // the SAM tool runs: GrabCut when the server has no SAM model and the host has GrabCut; then
+    // "candidates" is [], "chosen" 0 and "decode_ms" the GrabCut time), "note" (GrabCut's note or "")}.
     std::string state_json() const;
 
 private:

@@ -1,5 +1,6 @@
 // host.h - what the review studio (shared/studio) needs from the platform it runs on, and nothing more:
-// HTTP to the review server (docs/review.md), image textures, and SAM's decoder. Two hosts implement it:
+// HTTP to the review server (docs/review.md), image textures, SAM's decoder and GrabCut (the SAM tool's
+// fallback when the server has no SAM model). Two hosts implement it:
 // web/ (the browser: fetch, ImageBitmap -> WebGL textures, ONNX Runtime Web) and native/review/ (the
 // GLFW window: cpp-httplib, stb -> OpenGL textures, ONNX Runtime).
 //
@@ -11,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace aff::studio {
@@ -47,6 +49,28 @@ struct sam_decode_result {
     double millis = 0;           // decoder time
 };
 
+// One GrabCut run (OpenCV's cv::grabCut, the conventions of native/backends/grabcut.h: the box plus a
+// margin is the work region, downscaled to at most 512 px on its long side; positive / negative clicks
+// are sure-foreground / sure-background discs; 5 iterations; a fixed RNG seed). Everything in ORIGINAL
+// pixels; boxes inclusive. The host fetches the image itself (image_path) and never holds it in full
+// in wasm memory: the browser crops the work region from its ImageBitmap.
+struct grabcut_request {
+    std::string image_path;           // e.g. "/api/image?id=mug"
+    int width = 0, height = 0;        // the original image size
+    bool has_box = false;
+    double box[4] = {0, 0, 0, 0};     // x1, y1, x2, y2 (inclusive)
+    std::vector<double> points;       // N * 2 (x, y)
+    std::vector<int> labels;          // N: 1 positive, 0 negative
+};
+// The mask of a region: mask[y * w + x] (0 / 1) is pixel (x0 + x, y0 + y); outside it is 0.
+struct grabcut_result {
+    int x0 = 0, y0 = 0, w = 0, h = 0;
+    std::vector<uint8_t> mask;
+    std::string error;   // "" on success; else what is wrong (shown to the user)
+    std::string note;    // what the run did that a user should know ("box smaller than 3 px ..."), or ""
+    double millis = 0;   // GrabCut time (crop + cv::grabCut + scaling back)
+};
+
 class host {
 public:
     virtual ~host() = default;
@@ -62,6 +86,14 @@ public:
     // SAM: whether a decoder is configured ("" when yes, else why not, shown in the UI), and a run.
     virtual std::string sam_unavailable_reason() const = 0;
     virtual void sam_decode(const sam_decode_request& req, std::function<void(sam_decode_result)> done) = 0;
+    // GrabCut: "" when this host can run it, else why not; a run (the callback gets an error when not).
+    virtual std::string grabcut_unavailable_reason() const { return "this host has no GrabCut"; }
+    virtual void grabcut(const grabcut_request& req, std::function<void(grabcut_result)> done) {
+        (void)req;
+        grabcut_result r;
+        r.error = grabcut_unavailable_reason();
+        done(std::move(r));
+    }
     // Delivers finished callbacks; called once per frame by the app.
     virtual void poll() = 0;
     virtual double now_ms() const = 0;

@@ -616,8 +616,28 @@ void session::on_detail(const http_response& r, int generation) {
                 else problems.push_back("masks[" + std::to_string(k) + "] is not a COCO RLE of the sample's size: not shown");
             }
         }
-        if (const json* jd = field(*p, "judge"))
-            d.judge = jd->is_string() ? jd->get<std::string>() : jd->dump();
+        if (const json* jd = field(*p, "judge")) {
+            if (jd->is_string()) {
+                d.judge = jd->get<std::string>();
+            } else if (jd->is_object()) {  // affordance judge: {verdict, score, reason, judge, decision, ...}
+                auto text = [&](const char* k) {
+                    const json* v = field(*jd, k);
+                    return v && v->is_string() ? v->get<std::string>() : std::string();
+                };
+                d.judge = text("verdict");
+                if (const json* sc = field(*jd, "score"); sc && sc->is_number()) {
+                    char b[32];
+                    std::snprintf(b, sizeof b, " (score %g/10)", sc->get<double>());
+                    d.judge += b;
+                }
+                if (!text("decision").empty()) d.judge += " -> " + text("decision");
+                if (!text("judge").empty()) d.judge += " [" + text("judge") + "]";
+                if (!text("reason").empty()) d.judge += ": " + text("reason");
+                if (d.judge.empty()) d.judge = jd->dump();
+            } else {
+                d.judge = jd->dump();
+            }
+        }
     }
     if (d.judge.empty()) d.judge = row.judge;
     if (const json* e = field(j, "eval"); e && e->is_object()) {
@@ -773,6 +793,28 @@ bool session::redo() {
 // ---- tools --------------------------------------------------------------------------------------
 
 std::string session::sam_unavailable() const {
+    std::string why = sam_model_unavailable();
+    if (why.empty() || sam_uses_grabcut()) return {};
+    if (info_ok_ && !contract_ && sam_info_error_.empty()) {
+        const std::string g = host_.grabcut_unavailable_reason();
+        if (!g.empty()) why += " (GrabCut is not available either: " + g + ")";
+    }
+    return why;
+}
+
+bool session::sam_uses_grabcut() const {
+    // Only when the server says it has no SAM model: while GET /api/info is pending, or when the server
+    // has one that the host cannot run, the SAM tool says why instead of switching methods.
+    return info_ok_ && !contract_ && sam_info_error_.empty() && host_.grabcut_unavailable_reason().empty();
+}
+
+std::string session::sam_backend() const {
+    if (sam_uses_grabcut()) return "grabcut";
+    if (contract_ && sam_model_unavailable().empty()) return sam_contract_name(*contract_);
+    return {};
+}
+
+std::string session::sam_model_unavailable() const {
     std::string h = host_.sam_unavailable_reason();
     if (!h.empty()) return h;
     if (!sam_info_error_.empty()) return sam_info_error_;
@@ -863,6 +905,10 @@ void session::sam_pump() {
         top.error = sam_error_ = sam_unavailable();
         return;
     }
+    if (sam_uses_grabcut()) {
+        grabcut_start(top);
+        return;
+    }
     const sam_frame f = frame();
     auto enc = sam_prompt_encode(f, top.input, sam_prompt_defaults(f.contract));
     if (!enc) {
@@ -918,6 +964,68 @@ void session::sam_pump() {
     }));
 }
 
+void session::grabcut_start(sam_step& top) {
+    const extent size = sizes_[size_t(current_)];
+    grabcut_request req;
+    req.image_path = "/api/image?id=" + rows_[size_t(current_)].id;
+    req.width = size.width;
+    req.height = size.height;
+    if (top.input.box) {
+        req.has_box = true;
+        req.box[0] = top.input.box->x1;
+        req.box[1] = top.input.box->y1;
+        req.box[2] = top.input.box->x2;
+        req.box[3] = top.input.box->y2;
+    }
+    for (size_t k = 0; k < top.input.points.size(); ++k) {
+        req.points.push_back(top.input.points[k].x);
+        req.points.push_back(top.input.points[k].y);
+        req.labels.push_back(top.input.labels[k]);
+    }
+    if (!req.has_box && std::find(req.labels.begin(), req.labels.end(), 1) == req.labels.end()) {
+        top.error = sam_error_ = "GrabCut needs a box (drag one) or a positive click";
+        return;
+    }
+    sam_in_flight_ = true;
+    const uint64_t uid = top.uid;
+    host_.grabcut(req, guard(alive_, [this, uid, size](grabcut_result r) {
+        sam_in_flight_ = false;
+        sam_ms_ = r.millis;
+        auto it = std::find_if(sam_.begin(), sam_.end(), [uid](const sam_step& s) { return s.uid == uid; });
+        if (it == sam_.end() || size != sizes_[size_t(current_)]) {
+            sam_pump();
+            return;
+        }
+        if (!r.error.empty()) {
+            it->error = sam_error_ = "GrabCut: " + r.error;
+        } else if (r.w < 0 || r.h < 0 || r.mask.size() != size_t(r.w) * size_t(r.h) || r.x0 < 0 || r.y0 < 0 ||
+                   int64_t(r.x0) + r.w > size.width || int64_t(r.y0) + r.h > size.height) {
+            it->error = sam_error_ = "GrabCut: a " + std::to_string(r.w) + "x" + std::to_string(r.h) + " region at (" +
+                                     std::to_string(r.x0) + ", " + std::to_string(r.y0) + ") with " +
+                                     std::to_string(r.mask.size()) + " mask bytes does not fit the " +
+                                     std::to_string(size.width) + "x" + std::to_string(size.height) + " image";
+        } else {
+            // Pasted into a full-size mask only long enough to encode it: steps keep RLE.
+            mask m(size.width, size.height);
+            for (int y = 0; y < r.h; ++y) {
+                uint8_t* row = m.data() + size_t(r.y0 + y) * size_t(size.width) + size_t(r.x0);
+                const uint8_t* src = r.mask.data() + size_t(y) * size_t(r.w);
+                for (int x = 0; x < r.w; ++x) row[x] = src[x] ? 1 : 0;
+            }
+            it->grabcut = rle_encode(m.view());
+            it->has_result = true;
+            it->candidates = 1;
+            it->chosen = 0;
+            it->scores.clear();
+            it->note = r.note;
+            it->error.clear();
+            sam_error_.clear();
+        }
+        if (&*it == &sam_.back()) sam_apply_top();
+        sam_pump();
+    }));
+}
+
 void session::sam_apply_top() {
     if (sam_.empty()) {
         edit_ = mask();
@@ -933,7 +1041,13 @@ void session::sam_apply_top() {
     }
     const size_t plane = size_t(sam_low_res) * sam_low_res;
     edit_ = mask();  // free the old buffer first: never two full-size masks
-    edit_ = sam_low_res_to_mask(frame(), top.low_res.data() + plane * size_t(top.chosen));
+    sam_made_grabcut_ = top.grabcut.has_value();
+    if (top.grabcut) {
+        edit_ = mask(top.grabcut->width, top.grabcut->height);
+        (void)rle_decode(*top.grabcut, edit_.span());
+    } else {
+        edit_ = sam_low_res_to_mask(frame(), top.low_res.data() + plane * size_t(top.chosen));
+    }
     edit_area_ = mask_area(edit_.view());
     sam_made_ = true;
     brush_made_ = false;
@@ -1036,7 +1150,9 @@ bool session::brush_undo() {
 }
 
 std::string session::edit_source() const {
-    std::string s = sam_made_ && contract_ ? sam_contract_name(*contract_) : "";
+    std::string s = sam_made_ && sam_made_grabcut_ ? "grabcut"
+                    : sam_made_ && contract_       ? sam_contract_name(*contract_)
+                                                   : "";
     if (brush_made_) s += s.empty() ? "brush" : "+brush";
     return s;
 }
@@ -1226,6 +1342,9 @@ std::string session::state_json() const {
         s["available"] = why.empty();
         s["reason"] = why;
         s["contract"] = contract_ ? json(sam_contract_name(*contract_)) : json();
+        const std::string backend = sam_backend();
+        s["backend"] = backend.empty() ? json() : json(backend);
+        s["note"] = sam_top() ? sam_top()->note : std::string();
         s["clicks"] = sam_clicks();
         s["steps"] = sam_.size();
         s["seeded"] = sam_seeded();

@@ -134,6 +134,8 @@ struct sam_step {
     std::vector<float> scores;
     int candidates = 0, chosen = -1;
     std::string error;
+    std::optional<rle> grabcut;  // GrabCut's answer (the SAM tool without a SAM model): one candidate
+    std::string note;            // what GrabCut did that the user should know, or ""
 };
 
 class session {
@@ -209,7 +211,11 @@ public:
     // ---- tools ---------------------------------------------------------------------------------
     tool current_tool() const { return tool_; }
     void set_tool(tool t);       // entering sam seeds from the selected item's box and point
-    std::string sam_unavailable() const;  // "" when SAM can run here, else why not
+    std::string sam_unavailable() const;  // "" when SAM (or GrabCut in its place) can run here, else why not
+    // True when the SAM tool runs GrabCut (host.h grabcut): the server has no SAM model and the host has
+    // GrabCut. Boxes and clicks then go to GrabCut; one candidate per step; mask_source "grabcut".
+    bool sam_uses_grabcut() const;
+    std::string sam_backend() const;      // "sam" | "sam2" | "grabcut" | "" (none)
     // SAM: clicks and the box in ORIGINAL pixels. Each change queues a decoder run.
     void sam_click(point image_px, bool positive);
     void sam_box(aff::box b);    // replaces the box (corners in any order)
@@ -282,6 +288,8 @@ private:
     void rebuild_shown_prediction();
     void rebuild_overlay();
     void rebuild_edit_overlay();
+    std::string sam_model_unavailable() const;  // "" when a SAM model can run, else why not
+    void grabcut_start(sam_step& top);
     void sam_push(sam_prompt_input in, int user_clicks);
     void sam_pump();
     void sam_apply_top();
@@ -339,6 +347,7 @@ private:
     std::string sam_error_;
     double sam_ms_ = 0;
     bool sam_made_ = false, brush_made_ = false;
+    bool sam_made_grabcut_ = false;  // the edit mask came from GrabCut
     mask edit_;
     int64_t edit_area_ = 0;
     double brush_radius_ = 12;

@@ -5,7 +5,7 @@
 if(EMSCRIPTEN)
   return()
 endif()
-foreach(name session overlay app)
+foreach(name session session_grabcut overlay app)
   set(target shared_${name}_test)
   add_executable(${target} test_${name}.cpp)
   target_link_libraries(${target} PRIVATE aff_studio)

@@ -13,8 +13,12 @@
 // item decision; the SAM tool (S, drag a box) decodes to the box (the test decoder's mask IS the box, to
 // within a pixel of the model plus one screen pixel of the drag), candidates 1-3, undo of a click, Enter
 // saves a mask that decodes to that box; a reload shows the same decisions; kill -9 and a restart lose
-// none; POST /api/export writes what `affordance export` writes. Screenshots of the main views go to
-// --screenshots (look at them).
+// none; POST /api/export writes what `affordance export` writes. Then a SECOND server WITHOUT --sam:
+// the SAM tool runs GrabCut in the browser (OpenCV core + imgproc for wasm, tools/build_opencv_wasm.sh):
+// a box dragged over an answer item's box gives a non-empty mask inside the box that is not the box
+// itself, and Enter saves it with mask_source "grabcut" (a bundle built without OpenCV for wasm must say
+// so instead: sam.available false, the reason naming tools/build_opencv_wasm.sh). Screenshots of the
+// main views go to --screenshots (look at them).
 'use strict';
 const fs = require('fs');
 const path = require('path');
@@ -52,7 +56,7 @@ const pred = path.join(tmp, 'pred.jsonl');
 const models = path.join(tmp, 'models');
 fs.mkdirSync(args.screenshots, { recursive: true });
 
-let server = null, browser = null;
+let server = null, browser = null, server2 = null;
 
 function serverArgs(port) {
   return ['--data', data, '--pred', pred, '--sam', 'sam2:' + path.join(models, 'sam2_encoder.onnx') + ',' +
@@ -356,6 +360,85 @@ async function main() {
             JSON.stringify(report).slice(0, 200));
     }
   });
+
+  // ---- no SAM model: GrabCut in the browser ----------------------------------------------------------------
+  await step('GrabCut without a SAM model', async () => {
+    const data2 = path.join(tmp, 'data-nosam');
+    fs.cpSync(path.join(args.source, 'assets', 'sample'), data2, { recursive: true });
+    fs.rmSync(path.join(data2, 'review'), { recursive: true, force: true });
+    server2 = await H.startServer(args.affordance, ['--data', data2, '--pred', pred, '--cache', path.join(tmp, 'cache2'),
+                                                    '--port', '0', '--web', args.bundle, '--quiet'], 30000);
+    await page.goto(server2.url);
+    await H.waitState(page, 'ready (no SAM)', (s) => s.ready === true, 30000);
+    const rows2 = (await H.api(server2.origin, 'GET', '/api/samples')).rows;
+    const gi = rows2.findIndex((r) => r.items >= 1);
+    if (gi < 0) throw new Error('no sample with answer items');
+    await goTo(page, gi);
+    let s = await H.waitState(page, 'the sample loaded', (s) => !s.current.loading && s.view.texture_size[0] > 0 &&
+                              s.current.items.length > 0 && s.current.items[0].box, 10000);
+    if (s.sam.backend !== 'grabcut') {
+      check('a bundle without OpenCV for wasm says how to get GrabCut',
+            s.sam.available === false && /build_opencv_wasm\.sh/.test(s.sam.reason),
+            'backend ' + s.sam.backend + ', reason "' + s.sam.reason + '"');
+      console.log('SKIP the GrabCut checks: this bundle has no OpenCV for wasm (run tools/build_opencv_wasm.sh)');
+      return;
+    }
+    check('without --sam the SAM tool says GrabCut', s.sam.available === true && s.sam.contract === null,
+          'reason "' + s.sam.reason + '"');
+    const W = s.view.image_size[0], Hh = s.view.image_size[1];
+    const it = s.current.items[0].box.map((v) => Math.round(v));
+    const box = [Math.max(0, it[0]), Math.max(0, it[1]), Math.min(W - 1, it[2]), Math.min(Hh - 1, it[3])];
+    await tap(page, 's');
+    s = await H.waitState(page, 'tool sam', (s) => s.tool === 'sam', 5000);
+    // The whole sample is selected (no seed): drag the item's box.
+    const [x0, y0, x1, y1] = s.view.image_screen;
+    const kx = (x1 - x0) / W, ky = (y1 - y0) / Hh;
+    const sx = (x) => x0 + (x + 0.5) * kx, sy = (y) => y0 + (y + 0.5) * ky;
+    await page.mouse.move(sx(box[0]), sy(box[1]));
+    await H.frames(page, 2);
+    await page.mouse.down();
+    await H.frames(page, 2);
+    for (let i = 1; i <= 8; i++) {
+      await page.mouse.move(sx(box[0]) + (sx(box[2]) - sx(box[0])) * i / 8, sy(box[1]) + (sy(box[3]) - sy(box[1])) * i / 8);
+      await H.frames(page, 1);
+    }
+    await page.mouse.up();
+    s = await H.waitState(page, 'GrabCut done', (s) => !s.sam.busy && s.sam.steps > 0 && (s.sam.chosen === 0 || s.sam.last_error !== ''), 30000);
+    check('GrabCut runs in the browser without error', s.sam.last_error === '' && s.sam.backend === 'grabcut' &&
+          s.sam.edit_source === 'grabcut', 'error "' + s.sam.last_error + '", source ' + s.sam.edit_source);
+    const sent = s.sam.box || [0, 0, -1, -1];
+    const bw = sent[2] - sent[0] + 1, bh = sent[3] - sent[1] + 1;
+    console.log('GrabCut in the browser: ' + s.sam.decode_ms.toFixed(1) + ' ms (crop + cv::grabCut + scaling back) for a ' +
+                bw + 'x' + bh + ' box on ' + rows2[gi].id + ' (' + W + 'x' + Hh + ')');
+    check('the GrabCut mask is not empty and is not the whole box', s.sam.edit_area > 0 && s.sam.edit_area < bw * bh,
+          'edit_area ' + s.sam.edit_area + ', box ' + JSON.stringify(sent) + ' (' + bw * bh + ' px)');
+    await shot(page, 'studio_grabcut');
+    // A positive click in the box's centre: box + seed, on the image already decoded for the first run.
+    const area1 = s.sam.edit_area;
+    await page.mouse.click(sx((sent[0] + sent[2]) >> 1), sy((sent[1] + sent[3]) >> 1));
+    s = await H.waitState(page, 'the click run', (s) => s.sam.clicks === 1 && !s.sam.busy && s.sam.chosen === 0, 30000);
+    console.log('GrabCut in the browser with a click (image cached): ' + s.sam.decode_ms.toFixed(1) + ' ms');
+    check('a positive click reruns GrabCut with the box and the seed', s.sam.last_error === '' &&
+          s.sam.points.length === 1 && s.sam.points[0][2] === 1 && s.sam.box && s.sam.edit_area > 0 &&
+          s.sam.edit_area < bw * bh, 'edit_area ' + area1 + ' -> ' + s.sam.edit_area + ', error "' + s.sam.last_error + '"');
+    await tap(page, 'Enter');
+    const d = await (async () => {
+      const t0 = Date.now();
+      for (;;) {
+        const ds = (await H.api(server2.origin, 'GET', '/api/decisions')).decisions.filter((d) => d.id === rows2[gi].id && d.mask);
+        if (ds.length) return ds[ds.length - 1];
+        if (Date.now() - t0 > 8000) throw new Error('no journal line with a mask for ' + rows2[gi].id);
+        await new Promise((r) => setTimeout(r, 50));
+      }
+    })();
+    const info = maskInfo(d.mask);
+    // native/backends/grabcut.h: foreground stays inside the box (no positive clicks here).
+    const inside = info.box[0] >= sent[0] && info.box[1] >= sent[1] && info.box[2] <= sent[2] && info.box[3] <= sent[3];
+    check('Enter saves the GrabCut mask: inside the box, not the box, mask_source grabcut',
+          d.verdict === 'accept' && d.mask_source === 'grabcut' && inside && info.area === s.sam.edit_area &&
+          info.area < bw * bh, 'source ' + d.mask_source + ', mask box ' + JSON.stringify(info.box) + ' in ' +
+          JSON.stringify(sent) + ', area ' + info.area);
+  });
 }
 
 main().catch((e) => check('the test ran to its end', false, e && e.stack ? e.stack : String(e)))
@@ -369,6 +452,7 @@ main().catch((e) => check('the test ran to its end', false, e && e.stack ? e.sta
       if (results.some((r) => !r.ok)) console.log('server stderr:\n' + server.log().slice(-3000));
       await H.stopServer(server);
     }
+    if (server2) await H.stopServer(server2);
     if (!args.keep) fs.rmSync(tmp, { recursive: true, force: true });
     else console.log('kept ' + tmp);
     const failed = results.filter((r) => !r.ok);

@@ -20,6 +20,13 @@ add_executable(affordance_studio main.cpp web_host.cpp)
 target_include_directories(affordance_studio PRIVATE ${CMAKE_SOURCE_DIR}/shared ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(affordance_studio SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 target_link_libraries(affordance_studio PRIVATE aff_studio aff_imgui aff_engine)
+# GrabCut (the SAM tool without a SAM model): OpenCV core + imgproc for wasm, when
+# tools/build_opencv_wasm.sh built it (cmake/opencv_wasm.cmake).
+include(${CMAKE_SOURCE_DIR}/cmake/opencv_wasm.cmake)
+if(AFF_HAVE_OPENCV_WASM)
+  target_sources(affordance_studio PRIVATE grabcut_crop.cpp)
+  target_link_libraries(affordance_studio PRIVATE aff_opencv_wasm)
+endif()
 set_target_properties(affordance_studio PROPERTIES OUTPUT_NAME studio SUFFIX ".js"
                       RUNTIME_OUTPUT_DIRECTORY ${AFF_STUDIO_OUT}
                       LINK_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/library_web_host.js)

@@ -123,6 +123,45 @@
     return { bitmap: bitmap, width: bitmap.width, height: bitmap.height, imageWidth: iw, imageHeight: ih };
   }
 
+  // ---- GrabCut's work image (the SAM tool without a SAM model) -----------------------------------------
+  // The last image GrabCut cropped from, decoded at full size as an ImageBitmap (browser memory, never the
+  // wasm heap); each run crops its work region from it into an OffscreenCanvas, scaled to sw x sh.
+  const gcImage = { path: null, bitmap: null };
+  async function grabcutBitmap(path) {
+    if (gcImage.path === path && gcImage.bitmap) return gcImage.bitmap;
+    let res;
+    try { res = await fetch(path, { headers: headers() }); }
+    catch (e) { throw new Error('GET ' + path + ': ' + message(e)); }
+    if (!res.ok) throw new Error('GET ' + path + ': HTTP ' + res.status + ' ' + (await errorText(res)));
+    const blob = await res.blob();
+    let bitmap;
+    try { bitmap = await createImageBitmap(blob, { premultiplyAlpha: 'none', colorSpaceConversion: 'none' }); }
+    catch (e) { throw new Error('the browser cannot decode ' + path + ' for GrabCut: ' + message(e)); }
+    if (gcImage.bitmap && gcImage.bitmap.close) gcImage.bitmap.close();
+    gcImage.path = path;
+    gcImage.bitmap = bitmap;
+    return bitmap;
+  }
+  // -> {rgb: Uint8Array(sw * sh * 3), width: sw, height: sh, millis}
+  async function grabcutCrop(path, cx, cy, cw, ch, sw, sh) {
+    const t0 = performance.now();
+    const bitmap = await grabcutBitmap(path);
+    if (cx < 0 || cy < 0 || cx + cw > bitmap.width || cy + ch > bitmap.height)
+      throw new Error('GrabCut region ' + cw + 'x' + ch + '+' + cx + '+' + cy + ' is outside ' + path + ' (' +
+                      bitmap.width + 'x' + bitmap.height + ')');
+    const canvas = new OffscreenCanvas(sw, sh);
+    const ctx = canvas.getContext('2d', { willReadFrequently: true });
+    ctx.imageSmoothingEnabled = true;
+    ctx.imageSmoothingQuality = 'high';
+    ctx.drawImage(bitmap, cx, cy, cw, ch, 0, 0, sw, sh);
+    const rgba = ctx.getImageData(0, 0, sw, sh).data;
+    const rgb = new Uint8Array(sw * sh * 3);
+    for (let i = 0, j = 0; i < rgba.length; i += 4, j += 3) {
+      rgb[j] = rgba[i]; rgb[j + 1] = rgba[i + 1]; rgb[j + 2] = rgba[i + 2];
+    }
+    return { rgb: rgb, width: sw, height: sh, millis: performance.now() - t0 };
+  }
+
   // ---- SAM ----------------------------------------------------------------------------------------------
   const sam = {
     version: 1,
@@ -282,6 +321,7 @@
     http: http,
     loadImage: loadImage,
     samDecode: samDecode,
+    grabcutCrop: grabcutCrop,
     samReason: () => sam.reason,
     samReasonVersion: () => sam.version,
     embeddingsHeld: () => sam.embeddings.size,

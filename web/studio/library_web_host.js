@@ -102,6 +102,18 @@ mergeInto(LibraryManager.library, {
     });
   },
 
+  // GrabCut's work image: bridge.js crops and scales the region from the image's ImageBitmap; only these
+  // sw x sh RGB bytes enter the wasm heap (web_host.cpp runs cv::grabCut on them).
+  aff_js_grabcut_crop__deps: ['$affGlue'],
+  aff_js_grabcut_crop: function (req, pathPtr, cx, cy, cw, ch, sw, sh) {
+    var path = UTF8ToString(pathPtr);
+    affGlue.bridge().grabcutCrop(path, cx, cy, cw, ch, sw, sh).then(function (r) {
+      _aff_web_grabcut_pixels(req, affGlue.bytes(r.rgb), r.width, r.height, r.millis, 0);
+    }, function (e) {
+      _aff_web_grabcut_pixels(req, 0, 0, 0, 0, affGlue.str(affGlue.message(e)));
+    });
+  },
+
   aff_js_sam_reason_version__deps: ['$affGlue'],
   aff_js_sam_reason_version: function () { return affGlue.bridge().samReasonVersion(); },
 

@@ -2,6 +2,10 @@
 // library_web_host.js (linked with --js-library); the aff_web_*_done functions are exported to it.
 #include "web_host.h"
 
+#ifdef AFF_HAVE_OPENCV_WASM
+#include "grabcut_crop.h"
+#endif
+
 #include <GLES3/gl3.h>
 #include <emscripten.h>
 
@@ -21,6 +25,8 @@ void aff_js_sam_decode(int req, const char* embedding_path, const float* coords,
 int aff_js_sam_reason_version();                   // bumps whenever the text below changes
 int aff_js_sam_reason(char* buf, int capacity);    // writes the reason ("" = available); returns its length
 void aff_js_publish(const char* key, const char* json);
+// Crops (cx, cy, cw, ch) of the image at `path`, scaled to sw x sh, as RGB; ends in aff_web_grabcut_pixels.
+void aff_js_grabcut_crop(int req, const char* path, int cx, int cy, int cw, int ch, int sw, int sh);
 }
 
 namespace aff::web {
@@ -117,6 +123,69 @@ void web_host::sam_decode(const studio::sam_decode_request& req,
                       req.height);
 }
 
+struct web_host::grabcut_job {
+#ifdef AFF_HAVE_OPENCV_WASM
+    grabcut_plan plan;
+#endif
+    std::function<void(studio::grabcut_result)> done;
+};
+
+std::string web_host::grabcut_unavailable_reason() const {
+#ifdef AFF_HAVE_OPENCV_WASM
+    return {};
+#else
+    return "this studio build has no OpenCV for wasm: run tools/build_opencv_wasm.sh, then reconfigure and "
+           "rebuild the wasm build";
+#endif
+}
+
+void web_host::grabcut(const studio::grabcut_request& req, std::function<void(studio::grabcut_result)> done) {
+    auto job = std::make_shared<grabcut_job>();
+    job->done = std::move(done);
+#ifdef AFF_HAVE_OPENCV_WASM
+    job->plan = grabcut_plan_make(req);
+    if (!job->plan.error.empty() || job->plan.box_is_mask) {
+        studio::grabcut_result r = job->plan.box_is_mask ? grabcut_box_result(job->plan) : studio::grabcut_result();
+        r.error = job->plan.error;
+        ready_.push_back([job, r = std::move(r)]() mutable { job->done(std::move(r)); });
+        return;
+    }
+    int id = next_id_++;
+    grabcut_.emplace(id, job);
+    const grabcut_plan& p = job->plan;
+    aff_js_grabcut_crop(id, req.image_path.c_str(), p.cx, p.cy, p.cw, p.ch, p.sw, p.sh);
+#else
+    (void)req;
+    studio::grabcut_result r;
+    r.error = grabcut_unavailable_reason();
+    ready_.push_back([job, r = std::move(r)]() mutable { job->done(std::move(r)); });
+#endif
+}
+
+void web_host::finish_grabcut(int req, const uint8_t* rgb, int sw, int sh, double crop_ms, std::string error) {
+    auto it = grabcut_.find(req);
+    if (it == grabcut_.end()) return;
+    auto job = std::move(it->second);
+    grabcut_.erase(it);
+    studio::grabcut_result r;
+#ifdef AFF_HAVE_OPENCV_WASM
+    if (error.empty() && (!rgb || sw != job->plan.sw || sh != job->plan.sh))
+        error = "the browser cropped " + std::to_string(sw) + "x" + std::to_string(sh) + " pixels, not the " +
+                std::to_string(job->plan.sw) + "x" + std::to_string(job->plan.sh) + " asked for";
+    if (error.empty()) {
+        const double t0 = emscripten_get_now();
+        r = grabcut_run(job->plan, rgb);
+        r.millis = crop_ms + (emscripten_get_now() - t0);
+    } else {
+        r.error = std::move(error);
+    }
+#else
+    (void)rgb, (void)sw, (void)sh, (void)crop_ms;
+    r.error = error.empty() ? grabcut_unavailable_reason() : std::move(error);
+#endif
+    ready_.push_back([job, r = std::move(r)]() mutable { job->done(std::move(r)); });
+}
+
 void web_host::poll() {
     // Callbacks may start new requests (which may finish synchronously into ready_): run only what was
     // queued before this poll, the rest next frame.
@@ -201,6 +270,12 @@ EMSCRIPTEN_KEEPALIVE void aff_web_sam_done(int req, float* low_res, int candidat
         r.candidates = 0;
     }
     if (auto* h = aff::web::web_host::current()) h->finish_sam(req, std::move(r));
+}
+
+EMSCRIPTEN_KEEPALIVE void aff_web_grabcut_pixels(int req, uint8_t* rgb, int sw, int sh, double crop_ms, char* error) {
+    std::string e = aff::web::take_string(error);
+    if (auto* h = aff::web::web_host::current()) h->finish_grabcut(req, rgb, sw, sh, crop_ms, std::move(e));
+    std::free(rgb);
 }
 
 }  // extern "C"

@@ -10,12 +10,14 @@
 //
 // Memory: image pixels never enter the wasm heap (a 6000 x 4000 photo would be 96 MB); the SAM embedding
 // stays in JS as ort.Tensors (bridge.js keeps the last few images' embeddings). Only the 256 x 256
-// low-res logits of each decode are copied in.
+// low-res logits of each decode are copied in. GrabCut (when built with OpenCV for wasm,
+// AFF_HAVE_OPENCV_WASM) copies in only the cropped work region, at most 512 px on its long side.
 #pragma once
 
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <memory>
 #include <string>
 #include <unordered_map>
 
@@ -39,6 +41,8 @@ public:
     std::string sam_unavailable_reason() const override;
     void sam_decode(const studio::sam_decode_request& req,
                     std::function<void(studio::sam_decode_result)> done) override;
+    std::string grabcut_unavailable_reason() const override;
+    void grabcut(const studio::grabcut_request& req, std::function<void(studio::grabcut_result)> done) override;
     void poll() override;
     double now_ms() const override;
     void publish(const std::string& key, const std::string& json) override;
@@ -47,6 +51,9 @@ public:
     void finish_http(int req, studio::http_response r);
     void finish_texture(int req, studio::texture t);
     void finish_sam(int req, studio::sam_decode_result r);
+    // The cropped work image of a GrabCut run (rgb: sw * sh * 3 bytes, or null with an error): runs
+    // GrabCut on it (grabcut_crop.h) and queues the result.
+    void finish_grabcut(int req, const uint8_t* rgb, int sw, int sh, double crop_ms, std::string error);
 
     static web_host* current();  // the one instance (the exported C functions reach it through this)
 
@@ -55,6 +62,8 @@ private:
     std::unordered_map<int, std::function<void(studio::http_response)>> http_;
     std::unordered_map<int, std::function<void(studio::texture)>> tex_;
     std::unordered_map<int, std::function<void(studio::sam_decode_result)>> sam_;
+    struct grabcut_job;
+    std::unordered_map<int, std::shared_ptr<grabcut_job>> grabcut_;
     std::deque<std::function<void()>> ready_;  // finished callbacks waiting for poll()
     mutable int reason_version_ = -1;           // bridge.js bumps its version when the SAM status changes
     mutable std::string reason_;
