@@ -91,6 +91,22 @@ TEST(missing_prediction_and_cut_off_answer_are_shown_not_fatal) {
     CHECK(!s.detail()->parsed.notes.empty());
 }
 
+TEST(a_judge_object_is_shown_as_verdict_score_decision_and_reason) {
+    fixture::host h(AFF_SAMPLE_DIR);
+    // what `affordance judge` writes into a prediction line (docs/engine.md)
+    h.predictions["mug_handle"]["judge"] = json{{"verdict", "reject"}, {"score", 2.5}, {"reason", "the mask covers the body"},
+                                              {"judge", "geometric@1"}, {"decision", "reject"}};
+    h.predictions["knife_handle"]["judge"] = "accept";
+    session s(h, opts());
+    settle(s);
+    CHECK(s.detail() != nullptr);
+    if (!s.detail()) return;
+    CHECK_EQ(s.detail()->judge, "reject (score 2.5/10) -> reject [geometric@1]: the mask covers the body");
+    s.open(1);
+    settle(s);
+    CHECK(s.detail() && s.detail()->judge == "accept");
+}
+
 TEST(navigation_wraps_and_next_undecided_skips_decided_samples) {
     fixture::host h(AFF_SAMPLE_DIR);
     session s(h, opts());
