@@ -11,6 +11,7 @@ add_library(aff_native STATIC
   cli/reward_cmd.cpp
   cli/segment_cmd.cpp
   backends/grabcut.cpp
+  backends/grabcut_region.cpp
   backends/segmenters.cpp
 )
 target_include_directories(aff_native PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

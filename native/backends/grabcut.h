@@ -38,19 +38,10 @@
 #include <string>
 
 #include "aff/segmenter.h"
+#include "backends/grabcut_region.h"  // grabcut_options, the steps shared with the browser studio
 
 namespace aff::native {
 
-struct grabcut_options {
-    int iterations = 5;               // cv::grabCut iterCount
-    int min_box_side = 3;             // boxes narrower/shorter than this are returned as the mask
-    int min_margin = 16;              // crop margin around the box, pixels ...
-    double margin_frac = 0.5;         // ... or this fraction of the box's longer side, whichever is larger
-    int max_side = 512;               // crops longer than this are downscaled for GrabCut (0: never)
-    double disc_frac = 0.1;           // sure-foreground disc radius: this fraction of the box's shorter side,
-    int disc_min = 2, disc_max = 12;  // clamped to [disc_min, disc_max] pixels
-    uint64_t seed = 0x5eed;           // cv::setRNGSeed before each run
-};
 
 class grabcut_segmenter final : public image_segmenter {
   public:

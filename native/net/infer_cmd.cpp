@@ -372,13 +372,7 @@ int infer_print(const infer_options& o, const result<infer_summary>& r) {
         std::fprintf(stderr, "note: %zu sample(s) have no recorded response and are left out: %s%s\n",
                      s.missing.size(), ids.c_str(), s.missing.size() > 10 ? ", ..." : "");
     }
-    for (size_t i = 0; i < s.failures.size() && i < 20; ++i) std::fprintf(stderr, "failed: %s\n", s.failures[i].c_str());
-    if (!s.failures.empty()) {
-        std::fprintf(stderr, "%zu request(s) failed and wrote nothing: rerun the same command to retry them\n",
-                     s.failures.size());
-        return 1;
-    }
-    return 0;
+    return report_failures(s.failures);
 }
 
 }  // namespace aff::net

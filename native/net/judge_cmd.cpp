@@ -329,13 +329,7 @@ int judge_print(const judge_options& o, const result<judge_summary>& r) {
                  s.resumed + s.written, s.total, s.judge_name.c_str(), o.out.c_str(), s.written, s.resumed, s.accepted,
                  s.rejected, s.human, s.failures.size(), s.wall_s, o.api.endpoint.empty() ? "" : "; ",
                  o.api.endpoint.empty() ? "" : http_summary_text(s.http).c_str());
-    for (size_t i = 0; i < s.failures.size() && i < 20; ++i) std::fprintf(stderr, "failed: %s\n", s.failures[i].c_str());
-    if (!s.failures.empty()) {
-        std::fprintf(stderr, "%zu request(s) failed and wrote nothing: rerun the same command to retry them\n",
-                     s.failures.size());
-        return 1;
-    }
-    return 0;
+    return report_failures(s.failures);
 }
 
 }  // namespace aff::net

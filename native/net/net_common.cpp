@@ -152,6 +152,15 @@ status write_atomic(const std::string& path, const std::string& text) {
     return native::file_write_atomic(path, text);
 }
 
+int report_failures(const std::vector<std::string>& failures) {
+    for (size_t i = 0; i < failures.size() && i < 20; ++i) std::fprintf(stderr, "failed: %s\n", failures[i].c_str());
+    if (failures.size() > 20) std::fprintf(stderr, "failed: ... and %zu more\n", failures.size() - 20);
+    if (failures.empty()) return 0;
+    std::fprintf(stderr, "%zu request(s) failed and wrote nothing: rerun the same command to retry them\n",
+                 failures.size());
+    return 1;
+}
+
 std::string self_exe() {
     std::error_code ec;
     std::filesystem::path p = std::filesystem::read_symlink("/proc/self/exe", ec);

@@ -57,6 +57,9 @@ class jsonl_appender {
 };
 
 void print_error(const error& e);
+// Lists the first 20 failed requests ("failed: <id>: why") and, when any failed, says that nothing was
+// written for them and a rerun retries them; returns the exit code (1 when any failed, else 0).
+int report_failures(const std::vector<std::string>& failures);
 error io_error(const std::string& file, const std::string& message);
 int64_t unix_ms();
 // The id as text (an integer id is its decimal text), "" when absent.

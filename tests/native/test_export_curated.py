@@ -12,7 +12,6 @@ import json
 import os
 import shutil
 import struct
-import subprocess
 import sys
 import tempfile
 import zlib
@@ -20,30 +19,11 @@ import zlib
 import numpy as np
 
 import coco_ref as ref
-from testlib import case, finish
+from testlib import case, finish, read_jsonl, runner, write_png
 
 AFF = os.path.join(sys.argv[1], "affordance")
 tmp = tempfile.mkdtemp(prefix="aff-curated-test-")
-
-
-def run(*args, check=None):
-    p = subprocess.run([AFF, *args], capture_output=True, text=True)
-    if check is not None:
-        assert p.returncode == check, f"exit {p.returncode} (wanted {check}) for {args}\nstdout: {p.stdout}\nstderr: {p.stderr}"
-    return p
-
-
-def chunk(t, d):
-    return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
-
-
-def write_png(path, a):
-    a = np.asarray(a, np.uint8)
-    h, w = a.shape
-    raw = b"".join(b"\x00" + a[y].tobytes() for y in range(h))
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0))
-                + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+run = runner(AFF)
 
 
 def read_png_grey(path):
@@ -78,11 +58,6 @@ def read_png_grey(path):
         out[y] = cur
         prev = cur
     return out
-
-
-def read_jsonl(path):
-    with open(path) as f:
-        return [json.loads(l) for l in f if l.strip()]
 
 
 def rect(h, w, x1, y1, x2, y2):

@@ -9,7 +9,6 @@ import json
 import os
 import shutil
 import struct
-import subprocess
 import sys
 import tempfile
 import time
@@ -18,8 +17,10 @@ import zlib
 import numpy as np
 
 import coco_ref as ref
+from testlib import png_chunk as chunk, read_jsonl, runner, write_png
 
 AFF = os.path.join(sys.argv[1], "affordance")
+run = runner(AFF)
 HERE = os.path.dirname(os.path.abspath(__file__))
 SAMPLE = os.path.join(HERE, "..", "..", "assets", "sample")
 results = {"passed": 0, "failed": 0}
@@ -34,26 +35,6 @@ def case(fn):
         results["failed"] += 1
         print(f"FAIL {fn.__name__}: {e}", flush=True)
     return fn
-
-
-def run(*args, check=None):
-    p = subprocess.run([AFF, *args], capture_output=True, text=True)
-    if check is not None:
-        assert p.returncode == check, f"exit {p.returncode} (wanted {check}) for {args}\nstdout: {p.stdout}\nstderr: {p.stderr}"
-    return p
-
-
-def chunk(t, d):
-    return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
-
-
-def write_png(path, a):
-    a = np.asarray(a, np.uint8)
-    h, w = a.shape
-    raw = b"".join(b"\x00" + a[y].tobytes() for y in range(h))
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 0, 0, 0, 0))
-                + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
 
 
 def write_png_header_only(path, w, h):
@@ -94,11 +75,6 @@ def read_png_grey(path):
         out[y] = cur
         prev = cur
     return out
-
-
-def read_jsonl(path):
-    with open(path) as f:
-        return [json.loads(l) for l in f if l.strip()]
 
 
 def mask_of(obj):

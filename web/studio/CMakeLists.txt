@@ -24,7 +24,10 @@ target_link_libraries(affordance_studio PRIVATE aff_studio aff_imgui aff_engine)
 # tools/build_opencv_wasm.sh built it (cmake/opencv_wasm.cmake).
 include(${CMAKE_SOURCE_DIR}/cmake/opencv_wasm.cmake)
 if(AFF_HAVE_OPENCV_WASM)
-  target_sources(affordance_studio PRIVATE grabcut_crop.cpp)
+  # The GrabCut steps are native/backends/grabcut_region.cpp, the very file the native backend runs
+  # (OpenCV and engine types only: no host code).
+  target_sources(affordance_studio PRIVATE grabcut_crop.cpp ${CMAKE_SOURCE_DIR}/native/backends/grabcut_region.cpp)
+  target_include_directories(affordance_studio PRIVATE ${CMAKE_SOURCE_DIR}/native)
   target_link_libraries(affordance_studio PRIVATE aff_opencv_wasm)
 endif()
 set_target_properties(affordance_studio PROPERTIES OUTPUT_NAME studio SUFFIX ".js"

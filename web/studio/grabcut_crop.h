@@ -8,29 +8,22 @@
 //   3. grabcut_run(plan, rgb)     the initial mask (GC_PR_FGD box, GC_BGD outside, seed discs GC_FGD /
 //                                 GC_BGD), 5 rounds of cv::grabCut with a fixed RNG seed, the mask
 //                                 scaled back to cw x ch and kept inside the box and the positive discs.
-// Options and their defaults are those of aff::native::grabcut_options.
+// The steps themselves are native/backends/grabcut_region.{h,cpp}, compiled into the studio too; this file
+// only adapts the studio's request and result (options: aff::native::grabcut_options' defaults).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "backends/grabcut_region.h"
 #include "studio/host.h"
 
 namespace aff::web {
 
-struct grabcut_plan {
-    int bx1 = 0, by1 = 0, bx2 = 0, by2 = 0;   // the box, clipped, inclusive (original pixels)
-    int cx = 0, cy = 0, cw = 0, ch = 0;       // the work region (original pixels)
-    double s = 1.0;                           // work pixels per original pixel (<= 1)
-    int sw = 0, sh = 0;                       // the work image's size
-    int radius = 0;                           // seed disc radius (original pixels)
-    struct seed {
-        int x, y, label;
-    };
-    std::vector<seed> seeds;
-    bool box_is_mask = false;  // tiny box: the box itself is the answer, no pixels needed
-    std::string note, error;
+// The plan of native/backends/grabcut_region.h (the same code runs natively), plus why it failed.
+struct grabcut_plan : native::grabcut_plan {
+    std::string error;  // "" when the plan is good
 };
 
 grabcut_plan grabcut_plan_make(const studio::grabcut_request& req);
