@@ -863,6 +863,19 @@ result<std::unique_ptr<review_server>> review_server_create(const review_options
     s->journal = std::move(*j);
     for (const error& e : s->journal->open_report().problems)
         std::fprintf(stderr, "warning: %s (line skipped; the journal is never rewritten)\n", error_string(e).c_str());
+    {  // decisions for samples this dataset does not have (another dataset's journal copied in?)
+        size_t unknown = 0;
+        std::string example;
+        s->journal->with_state([&](const review_state& st) {
+            for (const auto& [id, r] : st.all())
+                if (!s->ds.index.count(id) && unknown++ == 0) example = id;
+        });
+        if (unknown)
+            std::fprintf(stderr,
+                         "warning: %s: decisions for %zu sample id(s) the dataset does not have (e.g. '%s'): they are "
+                         "kept in the journal but not shown, and export ignores them\n",
+                         s->journal->path().c_str(), unknown, example.c_str());
+    }
     s->web_dir = o.web.empty() ? review_default_web_dir() : o.web;
     while (s->web_dir.size() > 1 && s->web_dir.back() == '/') s->web_dir.pop_back();
     s->have_web = file_exists(s->web_dir + "/index.html");

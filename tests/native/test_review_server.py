@@ -455,6 +455,30 @@ def startup_errors_are_clear():
     assert st == 404 and "--sam" in json.loads(b)["error"]["message"]
 
 
+@case
+def journal_problems_are_named_at_start_and_the_journal_is_untouched():
+    d = fresh_dataset("journal_problems")
+    os.makedirs(os.path.join(d, "review"))
+    j = os.path.join(d, "review", "decisions.jsonl")
+    text = ('{"v":1,"seq":1,"id":"mug_handle","item":-1,"verdict":"accept","time_ms":1}\n'
+            '{"v":1,"seq":2,"id":"mug_handle","item":-1,"verdict":"maybe","time_ms":2}\n'
+            '{"v":1,"seq":3,"id":"not_in_this_dataset","item":-1,"verdict":"reject","time_ms":3}\n')
+    open(j, "w").write(text)
+    s = server(data=d)
+    rows = s.get_json("/api/decisions")
+    s.stop()
+    # the start-up warnings, read from a short run of the same server
+    q = subprocess.Popen([AFF, "review", "--data", d, "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    q.stdout.readline()
+    q.send_signal(signal.SIGTERM)
+    _, err = q.communicate(timeout=20)
+    assert "decisions.jsonl:2" in err and "maybe" in err, err
+    assert "not_in_this_dataset" in err and "1 sample id(s)" in err, err
+    assert open(j).read() == text, "the journal is never rewritten"
+    assert [x["seq"] for x in rows["decisions"]] == [1, 3], rows
+
+
 def read_emb(path):
     """docs/formats.md "Embedding cache, version 1" -> (header dict, payload bytes)."""
     data = open(path, "rb").read()
