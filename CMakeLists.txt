@@ -18,7 +18,7 @@ endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # Header-only third-party libraries (Debian's nlohmann-json3-dev and libstb-dev) are reached through a
-# private folder of links, so that em++ never sees -I/usr/include (ref: ../shared/reference/toolchain.md).
+# private folder of links, so that em++ never sees -I/usr/include (ref: docs/reference/toolchain.md).
 set(AFF_THIRD_PARTY_INCLUDE ${CMAKE_BINARY_DIR}/third_party_include)
 file(MAKE_DIRECTORY ${AFF_THIRD_PARTY_INCLUDE})
 foreach(dep nlohmann stb)
@@ -30,7 +30,7 @@ foreach(dep nlohmann stb)
   endif()
 endforeach()
 
-# Asserts for bugs stay on in every build (style.md): never define NDEBUG.
+# Asserts for bugs stay on in every build (CONTRIBUTING.md "Errors"): never define NDEBUG.
 string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
 string(REPLACE "-DNDEBUG" "" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
 

@@ -1,4 +1,4 @@
-# bench/ - figures, never tests (ref: shared/style.md "Benchmarks are separate from tests"): nothing here
+# bench/ - figures, never tests (ref: CONTRIBUTING.md "Tests"): nothing here
 # is registered with CTest and nothing asserts a timing.
 #
 #   cmake --preset native-release && cmake --build build --target bench_eval && build/bin/bench_eval

@@ -1,6 +1,6 @@
 // bench_eval.cpp - throughput of the evaluator's hot paths on synthetic 1920x1080 mask pairs.
 //
-// A benchmark, never a test (style.md): it prints figures and asserts no timing. It does exit 1 when
+// A benchmark, never a test (CONTRIBUTING.md): it prints figures and asserts no timing. It does exit 1 when
 // the engine returns wrong answers on its own synthetic data (a wrong engine's figures mean nothing).
 //
 //   cmake --build build --target bench_eval && build/bin/bench_eval
@@ -429,7 +429,7 @@ void check_pixels(int pair, const uint8_t* gt_rm, const uint8_t* pr_rm, const ui
 }
 
 void check_reference_vector() {
-    // ref: shared/reference/coco-rle.md, test vectors (the long-counts string exercises the delta rule).
+    // ref: docs/reference/coco-rle.md, test vectors (the long-counts string exercises the delta rule).
     aff::rle r;
     r.height = 1;
     r.width = 1000000 + 5 + 70000 + 3 + 17;

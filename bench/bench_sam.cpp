@@ -13,7 +13,7 @@
 // element-wise ops on 256 x 256 maps, so their run times are mostly ONNX Runtime's own overhead (the
 // session run, input/output tensors, the SAM decoder's resize to full resolution), not a model. Real
 // models cost far more: ViT-H encoder ~0.15 s on an A100 and seconds on a CPU, decoder ~20 ms on a CPU
-// (ref: ../shared/reference/sam-onnx.md); our pre/post-processing is to be compared with those.
+// (ref: docs/reference/sam-onnx.md); our pre/post-processing is to be compared with those.
 //
 // Timing: std::chrono::steady_clock, one untimed warm-up call, then R reps (default 5) each repeating
 // the call for at least 0.1 s; best and median per call are printed.

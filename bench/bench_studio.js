@@ -56,7 +56,7 @@ function png(w, h, seed, rect) {
                         chunk('IDAT', zlib.deflateSync(raw, { level: 3 })), chunk('IEND', Buffer.alloc(0))]);
 }
 // COCO compressed RLE of a filled rectangle [x0, y0, x1, y1] (inclusive) in an H x W mask: column-major
-// runs starting with background, counts in pycocotools' 6-bit text form (ref: ../shared/reference/coco-rle.md).
+// runs starting with background, counts in pycocotools' 6-bit text form (ref: docs/reference/coco-rle.md).
 function rectRle(w, h, r) {
   const runs = [r[0] * h + r[1]];
   const on = r[3] - r[1] + 1, gap = (h - 1 - r[3]) + r[1];

@@ -12,7 +12,7 @@ shifted, scaled, with extra blobs, with an object missed, unrelated, identical o
 COCO compressed RLE strings, and then times, per pair: decode both strings to counts, expand each to a
 mask with np.repeat, reshape in Fortran order (COCO RLE is column-major), and sum np.logical_and /
 np.logical_or. gIoU and cIoU are computed at the end. No pycocotools: the COCO string codec is written
-here from shared/reference/coco-rle.md, in two forms:
+here from docs/reference/coco-rle.md, in two forms:
   numpy  (default, the headline figure): the string decoded with vectorised numpy (reduceat, cumsum);
   python: the per-character loop of maskApi.c's rleFrString, in pure Python (much slower).
 The headline uses the faster of the two so the speed-up claimed for the C++ engine is not inflated.
@@ -29,7 +29,7 @@ W, H = 1920, 1080
 PIXELS = W * H
 
 
-# --- COCO compressed RLE strings (ref: shared/reference/coco-rle.md, "Compressed string") -----------
+# --- COCO compressed RLE strings (ref: docs/reference/coco-rle.md, "Compressed string") -----------
 
 def rle_to_string(cnts):
     """maskApi.c rleToString: 6-bit chars from ASCII 48, delta rule from index 3 on."""
@@ -127,7 +127,7 @@ def mask_to_counts(m):
 
 
 def self_check():
-    # ref: shared/reference/coco-rle.md, test vectors.
+    # ref: docs/reference/coco-rle.md, test vectors.
     vectors = [([2, 3, 1, 1], b"231N"), ([0, 6, 1], b"061"), ([3, 2, 1, 2, 4], b"32103"),
                ([5, 2, 2, 2, 5], b"52203"), ([6], b"6"), ([0, 6], b"06"),
                ([1000000, 5, 70000, 3, 17], b"Pb`n05`[T2NQekM")]

@@ -1,6 +1,6 @@
 # imgui.cmake - Dear ImGui 1.86 (core + GLFW and OpenGL 3 backends) from the sources tools/setup.sh
 # fetches with `apt-get source imgui` into build/third_party/imgui-1.86 (never committed; ref:
-# ../shared/reference/toolchain.md "Dear ImGui"). Natively it links Debian's GLFW 3 and OpenGL; under
+# docs/reference/toolchain.md "Dear ImGui"). Natively it links Debian's GLFW 3 and OpenGL; under
 # Emscripten its built-in JS GLFW and WebGL2 (the backend then emits `#version 300 es`).
 #
 # Defines, when the sources are there:

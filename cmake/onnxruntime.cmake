@@ -1,5 +1,5 @@
 # onnxruntime.cmake - finds the project-local ONNX Runtime that tools/setup.sh installs from npm
-# (build/third_party/onnxruntime-1.29/{include,lib}; ref: ../shared/reference/toolchain.md "ONNX
+# (build/third_party/onnxruntime-1.29/{include,lib}; ref: docs/reference/toolchain.md "ONNX
 # Runtime, native"). ONNX Runtime is not in Debian and is never committed.
 #
 # Defines, when found:

@@ -3,7 +3,7 @@
 # (web/studio, cmake/opencv_wasm.cmake), from Debian's own sources: `apt-get source opencv` and
 # `apt-get source zlib` (needs a deb-src entry; nothing is fetched from anywhere else). zlib is
 # compiled with emcc first (the +dfsg OpenCV tarball has no 3rdparty/). Recipe:
-# ../shared/reference/toolchain.md "OpenCV for wasm".
+# docs/reference/toolchain.md "OpenCV for wasm".
 #
 #   tools/build_opencv_wasm.sh     # idempotent: a second run finds the stamp and does nothing
 #

@@ -6,13 +6,13 @@
 // Twelve household objects are drawn procedurally (filled polygons, ellipses, rounded rectangles, rings,
 // tubes; Lambert + Blinn shading; no anti-aliasing, so every pixel belongs to exactly one shape) on
 // varied backgrounds and at varied sizes, so that the 840x840 model-space mapping is exercised
-// (ref: ../shared/reference/affordance-r1.md section 2). While drawing, every pixel also records which
+// (ref: docs/reference/affordance-r1.md section 2). While drawing, every pixel also records which
 // part covers it; a part's GT mask is the set of pixels whose label is that part, so occlusion is exact.
 // GT boxes and points follow the Seg-Zero recipe (section 3): aff::mask_bbox and aff::mask_point.
 //
 // The predictions imitate a real Affordance-R1 run: responses in the <think>/<rethink>/<answer> format
 // with 840-space boxes and points (GT mapped with aff::box_original_to_model plus a seeded jitter), some
-// malformed as the released model really writes them (../shared/data/affordance-r1-outputs), and a
+// malformed as the released model really writes them (tests/fixtures/affordance-r1-outputs), and a
 // simulated SAM mask per sample in original pixels (the GT mask shifted, dilated, eroded, leaking into
 // the rest of the object, the wrong part, or empty), tuned to a target IoU per sample.
 //

@@ -4,7 +4,7 @@ the benchmark of the ONNX Runtime backend (native/backends/ort_sam.cpp).
 
 usage: /usr/bin/python3 tools/gen_test_models.py OUT_DIR      (Debian's python3 + python3-onnx)
 
-Contracts: ../shared/reference/sam-onnx.md (segment-anything's official decoder export, samexporter's
+Contracts: docs/reference/sam-onnx.md (segment-anything's official decoder export, samexporter's
 SAM encoder and SAM 2 encoder/decoder). The graphs are built with onnx.helper, opset 17, and are a few
 KB each. Running this twice writes byte-identical files.
 

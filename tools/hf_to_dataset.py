@@ -10,14 +10,14 @@ Runs wherever the `datasets` package is installed (pip install datasets); nothin
 numpy (Pillow only for --image-format png|jpeg). Each split becomes samples with `split` set; the output
 folder holds images/, samples.jsonl and dataset.json.
 
-Columns (ref: ../shared/reference/affordance-r1.md section 8):
+Columns (ref: docs/reference/affordance-r1.md section 8):
   train: problem, image (stored at 840 x 840), solution (JSON string of [{bbox_2d, point_2d}] in the
          840 space), aff_name, part_name
   test:  id, image (original size), problem, mask (2-D), img_height, img_width, bboxes
 Train boxes and points are mapped from the 840 space to the image's pixels with the reference rule
 x' = int(x * W / 840 + 0.5) (per axis; identity for 840 x 840 images), clipped into the image (the
 clipped ones are counted), and also kept as they are in `gt_model840`. Test masks become COCO RLE,
-computed here in numpy (ref: ../shared/reference/coco-rle.md); the test `bboxes` column is kept verbatim
+computed here in numpy (ref: docs/reference/coco-rle.md); the test `bboxes` column is kept verbatim
 as `hf_bboxes` (its convention is not documented: run `affordance derive` for exact GT boxes and points).
 Images are written byte for byte as stored (--image-format keep, the default) when the rows carry the
 encoded bytes; decoded arrays are written as PNG.

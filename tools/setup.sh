@@ -60,7 +60,7 @@ else
 fi
 
 # ONNX Runtime for the SAM / SAM 2 backend (native/backends/ort_sam.cpp), ref:
-# ../shared/reference/toolchain.md "ONNX Runtime, native". npm `com.github.asus4.onnxruntime@0.4.9`
+# docs/reference/toolchain.md "ONNX Runtime, native". npm `com.github.asus4.onnxruntime@0.4.9`
 # carries the official ORT 1.29 headers and a Linux x64 libonnxruntime.so; it is unpacked with
 # `npm pack` (no install scripts run) into build/third_party/onnxruntime-1.29/{include,lib}. When that
 # package lacks the files, onnxruntime-node@1.30.0's libonnxruntime.so.1 is used with the 1.29
@@ -113,7 +113,7 @@ else
 fi
 
 # Dear ImGui 1.86 sources (core + the GLFW and OpenGL 3 backends) for the studio, natively and in wasm
-# (Debian's libimgui-dev has no core sources; ref: ../shared/reference/toolchain.md "Dear ImGui"):
+# (Debian's libimgui-dev has no core sources; ref: docs/reference/toolchain.md "Dear ImGui"):
 # `apt-get source imgui` into build/third_party/imgui-1.86, after adding a deb-src entry if none exists.
 imgui_prefix="$root/build/third_party/imgui-1.86"
 if [ -f "$imgui_prefix/imgui.cpp" ] && [ -f "$imgui_prefix/backends/imgui_impl_opengl3.cpp" ]; then

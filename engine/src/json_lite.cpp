@@ -1,7 +1,7 @@
 // json_lite.cpp - the strict, allocation-light JSON parser of json_lite.h.
 //
 // Acceptance follows CPython's json.loads (the C scanner of Modules/_json.c, strict mode), which the
-// reference reward uses (ref: ../shared/reference/affordance-r1.md section 4):
+// reference reward uses (ref: docs/reference/affordance-r1.md section 4):
 //  - whitespace is space, tab, CR, LF only; any value may be the root; nothing but whitespace after it;
 //  - numbers match -?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][-+]?[0-9]+)? and the longest such prefix is taken
 //    ("01" is 0 followed by extra data); '.', 'e' or 'E' make a float, else an integer;

@@ -1,6 +1,6 @@
 // sam.cpp - SAM / SAM 2 frames, prompt encoding, encoder tensors and mask post-processing (sam.h).
 //
-// ref: ../shared/reference/sam-onnx.md; facebookresearch/segment-anything (ResizeLongestSide,
+// ref: docs/reference/sam-onnx.md; facebookresearch/segment-anything (ResizeLongestSide,
 // Sam.postprocess_masks, the ONNX export and web demo), facebookresearch/sam2 (SAM2Transforms,
 // SAM2ImagePredictor), vietanhdev/samexporter. Facts only; no code copied.
 //

@@ -1,6 +1,6 @@
 // segmenter.cpp - an answer item as a segmenter prompt (segmenter.h).
 //
-// ref: ../shared/reference/affordance-r1.md sections 1-2: each answer item becomes one SAM 2 call with
+// ref: docs/reference/affordance-r1.md sections 1-2: each answer item becomes one SAM 2 call with
 // the item's point (label 1) and box on the original image; model-space coordinates map back with
 // x' = int(x * W / 840 + 0.5) per axis (geometry.h). The reference does not clip; we clip into the
 // image and report it.

@@ -1,6 +1,6 @@
 // ort_sam.cpp - SAM / SAM 2 through ONNX Runtime's C++ API (ort_sam.h).
 //
-// ref: ../shared/reference/sam-onnx.md for the contracts (input/output names and shapes, which output
+// ref: docs/reference/sam-onnx.md for the contracts (input/output names and shapes, which output
 // holds what); the prompt encoding, the encoder's input tensor and the mask post-processing are the
 // engine's pure functions (aff/sam.h), used as they are.
 //

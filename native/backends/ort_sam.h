@@ -1,7 +1,7 @@
 // ort_sam.h - SAM and SAM 2 encoder/decoder pairs run by ONNX Runtime (C++ API), as an
 // image_segmenter (engine/include/aff/segmenter.h).
 //
-// Contracts (../shared/reference/sam-onnx.md): SAM encoder as samexporter exports it (`input_image`
+// Contracts (docs/reference/sam-onnx.md): SAM encoder as samexporter exports it (`input_image`
 // HxWx3 float 0..255, long side 1024 -> `image_embeddings`) with the official SAM decoder export (with
 // or without --return-single-mask); SAM 2 encoder as samexporter exports it (`image` [1,3,1024,1024]
 // -> `high_res_feats_0`, `high_res_feats_1`, `image_embed`) with its decoder (low-res masks + scores).

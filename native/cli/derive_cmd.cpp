@@ -1,5 +1,5 @@
 // `affordance derive`: GT boxes and points from GT masks, the Seg-Zero data recipe Affordance-R1 trains on
-// (ref: ../shared/reference/affordance-r1.md section 3):
+// (ref: docs/reference/affordance-r1.md section 3):
 //  - box: the tight inclusive bounds [xmin, ymin, xmax, ymax] of the sample's GT mask union;
 //  - point: the peak of the exact Euclidean distance transform inside the mask (default), or the
 //    centroid (--point centroid; it may lie outside the mask);

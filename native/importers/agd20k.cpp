@@ -1,7 +1,7 @@
 // `affordance import --from agd20k`: AGD20K (Luo et al.), the heat-map benchmark Affordance-R1 tests
 // zero-shot on.
 //
-// Layout (ref: ../shared/reference/affordance-r1.md section 8): `<split>/egocentric/<action>/<object>/*.jpg`
+// Layout (ref: docs/reference/affordance-r1.md section 8): `<split>/egocentric/<action>/<object>/*.jpg`
 // with the GT heat map of an image at the parallel path under `<split>/GT/`, `.jpg` -> `.png`
 // (e.g. Seen/testset/egocentric/cut_with/knife/knife_000123.jpg -> Seen/testset/GT/cut_with/knife/
 // knife_000123.png). Only the test splits have GT; images without one are skipped and counted.

@@ -1,6 +1,6 @@
 // `affordance import --from instructpart`: InstructPart (Wan et al., the data ReasonAff is built on).
 //
-// Layout (ref: ../shared/reference/affordance-r1.md section 8; the dataset's README): every folder that
+// Layout (ref: docs/reference/affordance-r1.md section 8; the dataset's README): every folder that
 // holds a data_*.json (train/train200 ... train/train1800, test, all) also holds images/ and masks/.
 // The JSON is a list of {"image_path", "part_list": [{"object", "part", "affordance", "action",
 // "instruction": [6 variants]}]}; the mask of a part is masks/{image_base}-{object}-{part}.{ext} with

@@ -1,5 +1,5 @@
 // embed_cache.h - SAM / SAM 2 image embeddings on disk, so that the expensive encoder runs once per image
-// and model (ref: ../shared/reference/sam-onnx.md "How the good tools run it").
+// and model (ref: docs/reference/sam-onnx.md "How the good tools run it").
 //
 //   CACHE/<model-hash>/<image-hash>.emb      (format: docs/formats.md "Embedding cache, version 1")
 //

@@ -37,7 +37,7 @@ namespace aff::native {
 
 namespace {
 using json = nlohmann::json;
-constexpr int low_side = 256;  // SAM's low-res logits are 256 x 256 (ref: ../shared/reference/sam-onnx.md)
+constexpr int low_side = 256;  // SAM's low-res logits are 256 x 256 (ref: docs/reference/sam-onnx.md)
 constexpr size_t embeddings_kept = 3;  // images whose embeddings stay in memory (16 MiB each for SAM 2)
 }  // namespace
 
@@ -384,7 +384,7 @@ void native_host::sam_decode(const studio::sam_decode_request& req, std::functio
                 d.embeddings.emplace_front(req.embedding_path, emb);
                 while (d.embeddings.size() > embeddings_kept) d.embeddings.pop_back();
             }
-            // Feeds by name, as the web host does (ref: ../shared/reference/sam-onnx.md).
+            // Feeds by name, as the web host does (ref: docs/reference/sam-onnx.md).
             Ort::MemoryInfo mi = Ort::MemoryInfo::CreateCpu(OrtArenaAllocator, OrtMemTypeDefault);
             const int64_t n = int64_t(req.point_labels.size());
             std::vector<float> coords = req.point_coords, labels = req.point_labels;

@@ -1,5 +1,5 @@
 // Tests of geometry.h: inclusive boxes, the model840 <-> original transforms, clipping, smart_resize.
-// Expected values: ../shared/reference/affordance-r1.md sections 2 and 4, and hand computation.
+// Expected values: docs/reference/affordance-r1.md sections 2 and 4, and hand computation.
 #include "aff/geometry.h"
 
 #include "check.h"

@@ -1,7 +1,7 @@
 // Tests of grpo.h: group advantages, the clipped policy loss and its two aggregations, low_var_kl,
 // entropy from logits, and the analytic gradient against central finite differences.
 // Expected values: hand arithmetic (written out next to each case) on the formulas of
-// ../shared/reference/affordance-r1.md section 5 and EasyR1 0.2.0.dev verl/trainer/core_algos.py.
+// docs/reference/affordance-r1.md section 5 and EasyR1 0.2.0.dev verl/trainer/core_algos.py.
 #include "aff/grpo.h"
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // Tests of heatmap.h: KLD / SIM / NSS (raw formulas and the r1 / locate protocols) and OpenCV-style
-// bilinear resizing. Expected values: ../shared/reference/affordance-r1.md section 7 formulas,
+// bilinear resizing. Expected values: docs/reference/affordance-r1.md section 7 formulas,
 // evaluated by hand below (e = 1e-12 is negligible at the stated tolerances).
 #include "aff/heatmap.h"
 

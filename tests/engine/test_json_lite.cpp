@@ -1,5 +1,5 @@
 // Tests of json_lite.h: the strict JSON parser that must accept exactly what Python's json.loads
-// accepts (CPython's C scanner, strict mode; ref: ../shared/reference/affordance-r1.md section 4, the
+// accepts (CPython's C scanner, strict mode; ref: docs/reference/affordance-r1.md section 4, the
 // reward parses answers with json.loads). Expected values come from the JSON grammar (RFC 8259), the
 // documented json.loads behaviour (NaN/Infinity literals, dict semantics for duplicate keys, "Extra
 // data", int/float split, the 4300-digit int limit) and hand-computed UTF-8 / byte offsets.

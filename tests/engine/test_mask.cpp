@@ -1,6 +1,6 @@
 // Tests of mask.h: area, bbox, representative points (distance-transform peak, centroid), union,
 // and the exact Euclidean distance transform. Expected values: hand computation and brute force.
-// ref: ../shared/reference/affordance-r1.md section 3 (GT point = distance-transform peak).
+// ref: docs/reference/affordance-r1.md section 3 (GT point = distance-transform peak).
 #include "aff/mask.h"
 
 #include <cstdint>

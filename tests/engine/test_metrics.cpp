@@ -1,5 +1,5 @@
 // Tests of metrics.h: gIoU, cIoU, P@50, P@50:95 and the empty-both rules.
-// Expected values: ../shared/reference/affordance-r1.md section 7 ("Check" line) and hand arithmetic.
+// Expected values: docs/reference/affordance-r1.md section 7 ("Check" line) and hand arithmetic.
 #include "aff/metrics.h"
 
 #include <string>

@@ -1,6 +1,6 @@
 // Tests of response.h: the block scanner and the answer reader.
 // Expected values: the block rules written in response.h, read by hand off the six real Affordance-R1
-// outputs in tests/fixtures/affordance-r1-outputs (ref: ../shared/data/affordance-r1-outputs; which
+// outputs in tests/fixtures/affordance-r1-outputs (hq-King/Affordance-R1 at d040e27; which
 // closing tags each file lacks is listed in its README), and hand-built responses. A fixed-seed random
 // test (test_util.h's PRNG, so wasm and native agree) checks the invariants on mixtures of tags, JSON
 // fragments and bytes up to 1 MB.

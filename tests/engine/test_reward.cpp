@@ -2,7 +2,7 @@
 // solver behind its accuracy term.
 //
 // Expected values are hand arithmetic (written out next to each case) on the facts of
-// ../shared/reference/affordance-r1.md sections 4-6 (the published verl/utils/reward_score/aff_r1.py,
+// docs/reference/affordance-r1.md sections 4-6 (the published verl/utils/reward_score/aff_r1.py,
 // commit d040e27) and on docs/reward.md (the default profile's fixes, the vision-reasoner profile).
 // Facts of Python itself (re.fullmatch with DOTALL, str.split/strip, json.loads, float accumulation)
 // were confirmed with small snippets in /usr/bin/python3; nothing here comes from running our code.
@@ -872,7 +872,7 @@ struct real_output {
     int acc_dy40;   // accuracy against the GT shifted down by 40 px
 };
 
-// From the files (ref: ../shared/data/affordance-r1-outputs). Tags, by hand:
+// From the files (ref: tests/fixtures/affordance-r1-outputs). Tags, by hand:
 //   chair   <think>..</think> <rethink>..</rethink> <answer>..</answer>  question BEFORE -> extracted 1
 //   hammer  all three closed                                            question AFTER  -> extracted 1
 //   knife2  no </think>, no </rethink>                                               -> 0

@@ -1,5 +1,5 @@
 // Tests of rle.h: COCO RLE, byte-compatible with pycocotools (maskApi.c).
-// Expected values: the test-vector table of ../shared/reference/coco-rle.md and brute force on
+// Expected values: the test-vector table of docs/reference/coco-rle.md and brute force on
 // decoded masks. Random masks come from a fixed-seed PRNG (test_util.h) so native and wasm agree.
 #include "aff/rle.h"
 

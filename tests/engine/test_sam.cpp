@@ -1,6 +1,6 @@
 // Tests of sam.h and segmenter.h's seg_request_from_item: the 1024 frames, prompt encodings of both
 // contracts, encoder tensors, bilinear resize, low-res logits -> mask, candidate selection.
-// Expected values: ../shared/reference/sam-onnx.md and ../shared/reference/affordance-r1.md sections
+// Expected values: docs/reference/sam-onnx.md and docs/reference/affordance-r1.md sections
 // 1-2, computed by hand (the arithmetic is in the comments).
 #include "aff/sam.h"
 

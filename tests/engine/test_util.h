@@ -49,7 +49,7 @@ inline aff::mask random_mask(rng& r, int w, int h) {
 }
 
 // Column-major COCO runs computed the obvious way (zeros first; a 0-pixel mask gives [0], as
-// maskApi.c rleEncode does). ref: ../shared/reference/coco-rle.md, Semantics.
+// maskApi.c rleEncode does). ref: docs/reference/coco-rle.md, Semantics.
 inline std::vector<uint32_t> brute_counts(aff::mask_view m) {
     std::vector<uint32_t> counts;
     bool prev = false;

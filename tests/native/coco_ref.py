@@ -1,5 +1,5 @@
 """An independent, slow, obviously-correct reference for the CLI tests, written from the specs in
-../shared/reference (coco-rle.md, affordance-r1.md section 7): COCO RLE in numpy, the segmentation
+docs/reference (coco-rle.md, affordance-r1.md section 7): COCO RLE in numpy, the segmentation
 metrics with numpy's own thresholds, and the AGD20K heat-map formulas. Never imports our code."""
 import numpy as np
 

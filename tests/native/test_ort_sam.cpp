@@ -62,7 +62,7 @@ std::unique_ptr<aff::image_segmenter> make(sam_contract c, const char* enc, cons
 }
 
 // The frame scale per axis, by hand: SAM keeps the aspect ratio (long side 1024, sides rounded half
-// up), SAM 2 stretches to 1024 x 1024 (ref: ../shared/reference/sam-onnx.md).
+// up), SAM 2 stretches to 1024 x 1024 (ref: docs/reference/sam-onnx.md).
 void frame_scale(sam_contract c, extent e, double& sx, double& sy) {
     if (c == sam_contract::sam2) {
         sx = 1024.0 / e.width;

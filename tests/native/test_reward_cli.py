@@ -1,5 +1,5 @@
 """Integration tests of `affordance reward`: a JSONL of real and constructed responses through the real
-binary, for each profile. Expected terms are hand-computed from ../shared/reference/affordance-r1.md
+binary, for each profile. Expected terms are hand-computed from docs/reference/affordance-r1.md
 sections 4-6 and docs/reward.md (the same cases as tests/engine/test_reward.cpp, where the arithmetic
 is written out); GRPO advantages are recomputed here with numpy.
 

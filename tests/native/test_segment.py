@@ -3,7 +3,7 @@
 boxes and whole-image boxes, bad input, resuming a killed run, and GrabCut's quality with GT prompts.
 
 Expected values are computed here from the specs (the 840 -> original rule of
-../shared/reference/affordance-r1.md section 2, COCO RLE via coco_ref.py), never from our own code.
+docs/reference/affordance-r1.md section 2, COCO RLE via coco_ref.py), never from our own code.
 
 usage: test_segment.py BUILD_BIN_DIR SOURCE_DIR [SAM_MODELS_DIR]   (Debian's /usr/bin/python3 + python3-numpy)
 SAM_MODELS_DIR: the tiny analytic SAM / SAM 2 models of tools/gen_test_models.py (builds with ONNX

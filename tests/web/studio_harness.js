@@ -8,7 +8,7 @@ const fs = require('fs');
 const os = require('os');
 const path = require('path');
 
-// ref: ../shared/reference/toolchain.md "Browser tests": Debian's Chromium, headless, a fresh profile.
+// ref: docs/reference/toolchain.md "Browser tests": Debian's Chromium, headless, a fresh profile.
 const CHROMIUM_ARGS = ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
   '--disable-background-networking', '--disable-component-update', '--disable-sync',
   '--enable-precise-memory-info'];

@@ -3,7 +3,7 @@
 // by the browser and downscaled while decoding, and SAM's decoder in ONNX Runtime Web on the server's
 // cached embedding. Nothing here touches the wasm heap or GL; every function returns a Promise.
 //
-// ref: ../shared/reference/sam-onnx.md - input names (SAM 2 samexporter: image_embed, high_res_feats_0,
+// ref: docs/reference/sam-onnx.md - input names (SAM 2 samexporter: image_embed, high_res_feats_0,
 // high_res_feats_1, point_coords, point_labels, mask_input, has_mask_input; SAM 1: image_embeddings,
 // point_coords, point_labels, mask_input, has_mask_input, orig_im_size), the low-res outputs (sam2
 // `masks`, sam1 `low_res_masks`, [1, C, 256, 256]) and iou_predictions; ORT-web with a plain script tag,

@@ -5,7 +5,7 @@
 //  - A pixel (i, j) is addressed by integer coordinates x = i, y = j (not its centre).
 //  - `box` is INCLUSIVE on both ends: [x1, x2] x [y1, y2] covers (x2 - x1 + 1) * (y2 - y1 + 1) pixels.
 //    This is the convention of the Affordance-R1 reward (+1 areas) and of Seg-Zero's GT boxes
-//    (ref: ../shared/reference/affordance-r1.md sections 3 and 4).
+//    (ref: docs/reference/affordance-r1.md sections 3 and 4).
 //  - Three spaces appear in the pipeline: ORIGINAL image pixels (W x H); the reasoner's MODEL space
 //    (840 x 840 by default: the image is squashed ignoring aspect ratio); SAM's 1024 frame (sam.h).
 //

@@ -1,6 +1,6 @@
 // grpo.h - the arithmetic of GRPO as EasyR1 trains Affordance-R1, as plain functions on arrays.
 //
-// ref: ../shared/reference/affordance-r1.md section 5 (EasyR1 0.2.0.dev inside the Affordance-R1 repo).
+// ref: docs/reference/affordance-r1.md section 5 (EasyR1 0.2.0.dev inside the Affordance-R1 repo).
 //  - Group advantage: A_i = (r_i - mean_group) / (std_group + eps), eps = 1e-6, UNBIASED std (n - 1).
 //    A group of one response gets mean 0 and std 1, as EasyR1 does, so A = r / (1 + eps) (r to 1e-6).
 //    The advantage is broadcast to every response token.

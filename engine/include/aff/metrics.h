@@ -1,6 +1,6 @@
 // metrics.h - segmentation metrics of affordance grounding: gIoU, cIoU, P@50, P@50:95.
 //
-// Definitions (ref: ../shared/reference/affordance-r1.md section 7; Affordance-R1
+// Definitions (ref: docs/reference/affordance-r1.md section 7; Affordance-R1
 // evaluation_scripts/calculate_iou.py):
 //  - per sample I = |pred AND gt|, U = |pred OR gt| at original resolution, IoU = I / U;
 //  - gIoU = mean of per-sample IoU; cIoU = sum I / sum U (0 when sum U = 0);

@@ -2,7 +2,7 @@
 //   <think> ... </think> <rethink> ... </rethink> <answer> [{"bbox_2d": [x1,y1,x2,y2],
 //   "point_2d": [x,y], "affordance": "hold"}, ...] </answer>
 //
-// Tolerant of real model output (ref: ../shared/data/affordance-r1-outputs): missing closing tags,
+// Tolerant of real model output (ref: tests/fixtures/affordance-r1-outputs): missing closing tags,
 // text before/after the tags, repeated blocks, whitespace anywhere. Every block reports its state
 // (none / truncated / complete) and byte offsets into the ORIGINAL text, so a UI can highlight it and
 // a reward can consume the status instead of re-parsing.

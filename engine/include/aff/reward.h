@@ -1,6 +1,6 @@
 // reward.h - the Affordance-R1 GRPO reward with a per-term breakdown, in three profiles.
 //
-// Terms (ref: ../shared/reference/affordance-r1.md section 4; Affordance-R1 verl/utils/reward_score/
+// Terms (ref: docs/reference/affordance-r1.md section 4; Affordance-R1 verl/utils/reward_score/
 // aff_r1.py). The total is a plain sum, at most 10 for the Affordance-R1 profiles and 7 for
 // vision-reasoner:
 //   think_format  0/1   the <think>/<rethink>/<answer> structure

@@ -1,6 +1,6 @@
 // rle.h - COCO run-length encoding, byte-for-byte compatible with pycocotools (maskApi.c).
 //
-// Conventions (ref: ../shared/reference/coco-rle.md):
+// Conventions (ref: docs/reference/coco-rle.md):
 //  - The mask is flattened COLUMN-MAJOR (y fastest). Runs alternate, starting with ZEROS; the first
 //    count may be 0. Odd-indexed counts are foreground. Counts sum to height * width.
 //  - `size` in COCO JSON is [height, width].

@@ -1,7 +1,7 @@
 // sam.h - prompting SAM and SAM 2 exported as ONNX: the prompt encoding, the encoder's input, and the
 // decoder's post-processing, as pure functions (the ONNX Runtime backends live in native/ and web/).
 //
-// ref: ../shared/reference/sam-onnx.md (facebookresearch/segment-anything export and web demo,
+// ref: docs/reference/sam-onnx.md (facebookresearch/segment-anything export and web demo,
 // facebookresearch/sam2, vietanhdev/samexporter).
 //
 // Frames. Prompts and masks move between ORIGINAL pixels (W x H) and the model's 1024 FRAME:
