@@ -1,5 +1,5 @@
-# web/: the browser side. For now the engine's evaluation core as a wasm module for the page and for
-# node (web/engine_api.cpp, embind). The review studio (Dear ImGui, shared/) lands here later.
+# web/: the browser side: the engine's evaluation core as a wasm module for the page and for node
+# (web/engine_api.cpp, embind), and the review studio's browser host (web/studio, below).
 add_executable(affordance_engine engine_api.cpp)
 target_link_libraries(affordance_engine PRIVATE aff_engine)
 target_include_directories(affordance_engine SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
