@@ -39,9 +39,10 @@ if(AFF_BUILD_TESTS)
 endif()
 
 add_subdirectory(engine)
-# Dear ImGui (cmake/imgui.cmake) and the review studio's UI (shared/), built for web/ and the native window.
+# Dear ImGui (cmake/imgui.cmake) and shared/, built for web/ and the native window: the GrabCut library,
+# and the review studio's UI when Dear ImGui is there.
 include(cmake/imgui.cmake)
-if(AFF_HAVE_IMGUI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shared/CMakeLists.txt)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shared/CMakeLists.txt)
   add_subdirectory(shared)
 endif()
 if(EMSCRIPTEN)
@@ -58,3 +59,7 @@ endif()
 if(AFF_BUILD_TESTS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/tests/CMakeLists.txt)
   add_subdirectory(tests)
 endif()
+# The layer check (cmake/layers.cmake): configuring fails when a target links, includes or compiles a
+# layer it may not depend on (CONTRIBUTING.md "Layers").
+include(cmake/layers.cmake)
+aff_layers_check(${CMAKE_CURRENT_SOURCE_DIR})

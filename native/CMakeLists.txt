@@ -11,7 +11,6 @@ add_library(aff_native STATIC
   cli/reward_cmd.cpp
   cli/segment_cmd.cpp
   backends/grabcut.cpp
-  backends/grabcut_region.cpp
   backends/segmenters.cpp
 )
 target_include_directories(aff_native PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -41,6 +40,8 @@ endif()
 find_package(OpenCV REQUIRED COMPONENTS core imgproc)
 target_include_directories(aff_native SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(aff_native PRIVATE opencv_core opencv_imgproc)
+# The GrabCut steps themselves: aff_grabcut (shared/grabcut), the library the browser studio links too.
+target_link_libraries(aff_native PUBLIC aff_grabcut)
 
 # `affordance stats`: the dataset figures (word frequencies, instruction lengths) as SVG.
 target_sources(aff_native PRIVATE cli/stats_cmd.cpp)

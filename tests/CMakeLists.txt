@@ -12,3 +12,5 @@ endif()
 if(TARGET aff_studio AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shared/CMakeLists.txt)
   add_subdirectory(shared)
 endif()
+# The layer check (cmake/layers.cmake) on a scratch project with planted violations.
+add_subdirectory(cmake)

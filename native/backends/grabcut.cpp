@@ -30,7 +30,7 @@ result<seg_result> grabcut_segmenter::segment(const seg_request& req) {
     if (req.candidate > 0)
         return make_error(errc::invalid_argument, "grabcut: has one candidate (index 0); candidate " +
                                                       std::to_string(req.candidate) + " was asked for");
-    // Steps 1-3 (grabcut_region.h): the box, the seeds, the work region.
+    // Steps 1-3 (shared/grabcut/grabcut_region.h): the box, the seeds, the work region.
     result<grabcut_plan> plan = grabcut_plan_make(width_, height_, req.points, req.labels, req.box, opt_);
     if (!plan) return plan.error();
     const grabcut_plan& p = *plan;

@@ -38,7 +38,7 @@
 #include <string>
 
 #include "aff/segmenter.h"
-#include "backends/grabcut_region.h"  // grabcut_options, the steps shared with the browser studio
+#include "grabcut/grabcut_region.h"  // aff_grabcut (shared/grabcut): grabcut_options, the steps shared with the browser studio
 
 namespace aff::native {
 

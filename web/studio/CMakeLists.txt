@@ -20,15 +20,12 @@ add_executable(affordance_studio main.cpp web_host.cpp)
 target_include_directories(affordance_studio PRIVATE ${CMAKE_SOURCE_DIR}/shared ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(affordance_studio SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 target_link_libraries(affordance_studio PRIVATE aff_studio aff_imgui aff_engine)
-# GrabCut (the SAM tool without a SAM model): OpenCV core + imgproc for wasm, when
-# tools/build_opencv_wasm.sh built it (cmake/opencv_wasm.cmake).
-include(${CMAKE_SOURCE_DIR}/cmake/opencv_wasm.cmake)
-if(AFF_HAVE_OPENCV_WASM)
-  # The GrabCut steps are native/backends/grabcut_region.cpp, the very file the native backend runs
-  # (OpenCV and engine types only: no host code).
-  target_sources(affordance_studio PRIVATE grabcut_crop.cpp ${CMAKE_SOURCE_DIR}/native/backends/grabcut_region.cpp)
-  target_include_directories(affordance_studio PRIVATE ${CMAKE_SOURCE_DIR}/native)
-  target_link_libraries(affordance_studio PRIVATE aff_opencv_wasm)
+# GrabCut (the SAM tool without a SAM model): aff_grabcut (shared/grabcut), the library the native backend
+# runs too; defined under Emscripten when tools/build_opencv_wasm.sh built OpenCV core + imgproc for wasm
+# (cmake/opencv_wasm.cmake, which gives the AFF_HAVE_OPENCV_WASM definition web_host.cpp tests).
+if(TARGET aff_grabcut)
+  target_sources(affordance_studio PRIVATE grabcut_crop.cpp)
+  target_link_libraries(affordance_studio PRIVATE aff_grabcut)
 endif()
 set_target_properties(affordance_studio PROPERTIES OUTPUT_NAME studio SUFFIX ".js"
                       RUNTIME_OUTPUT_DIRECTORY ${AFF_STUDIO_OUT}

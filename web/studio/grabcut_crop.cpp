@@ -1,5 +1,5 @@
 // grabcut_crop.cpp - see grabcut_crop.h: the studio's request and result around the GrabCut steps that
-// native/backends/grabcut_region.cpp implements for both hosts.
+// shared/grabcut/grabcut_region.cpp (aff_grabcut) implements for both hosts.
 #include "grabcut_crop.h"
 
 #include <algorithm>
@@ -29,12 +29,12 @@ grabcut_plan grabcut_plan_make(const studio::grabcut_request& req) {
     if (req.has_box)  // a drag may go either way: normalise the corners
         b = box{std::min(req.box[0], req.box[2]), std::min(req.box[1], req.box[3]), std::max(req.box[0], req.box[2]),
                 std::max(req.box[1], req.box[3])};
-    result<native::grabcut_plan> r = native::grabcut_plan_make(W, H, pts, labels, b, native::grabcut_options{});
+    result<aff::grabcut_plan> r = aff::grabcut_plan_make(W, H, pts, labels, b, aff::grabcut_options{});
     if (!r) {
         p.error = r.error().message;
         return p;
     }
-    static_cast<native::grabcut_plan&>(p) = std::move(*r);
+    static_cast<aff::grabcut_plan&>(p) = std::move(*r);
     return p;
 }
 
@@ -56,7 +56,7 @@ studio::grabcut_result grabcut_run(const grabcut_plan& p, const uint8_t* rgb) {
         return out;
     }
     if (p.box_is_mask) return grabcut_box_result(p);
-    result<native::grabcut_work_mask> m = native::grabcut_run_work(p, rgb, native::grabcut_options{});
+    result<aff::grabcut_work_mask> m = aff::grabcut_run_work(p, rgb, aff::grabcut_options{});
     if (!m) {
         out.error = m.error().message;
         return out;

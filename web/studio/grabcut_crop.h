@@ -8,21 +8,22 @@
 //   3. grabcut_run(plan, rgb)     the initial mask (GC_PR_FGD box, GC_BGD outside, seed discs GC_FGD /
 //                                 GC_BGD), 5 rounds of cv::grabCut with a fixed RNG seed, the mask
 //                                 scaled back to cw x ch and kept inside the box and the positive discs.
-// The steps themselves are native/backends/grabcut_region.{h,cpp}, compiled into the studio too; this file
-// only adapts the studio's request and result (options: aff::native::grabcut_options' defaults).
+// The steps themselves are shared/grabcut/grabcut_region.h (the library aff_grabcut, which the native
+// backend links too); this file only adapts the studio's request and result (options:
+// aff::grabcut_options' defaults).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
-#include "backends/grabcut_region.h"
+#include "grabcut/grabcut_region.h"
 #include "studio/host.h"
 
 namespace aff::web {
 
-// The plan of native/backends/grabcut_region.h (the same code runs natively), plus why it failed.
-struct grabcut_plan : native::grabcut_plan {
+// The plan of shared/grabcut/grabcut_region.h (the same code runs natively), plus why it failed.
+struct grabcut_plan : aff::grabcut_plan {
     std::string error;  // "" when the plan is good
 };
 

@@ -1,7 +1,9 @@
-// grabcut_region.h - the GrabCut steps of grabcut.h split around the pixels, so that two hosts run the
-// very same code: the native backend (grabcut.cpp, which crops the image itself) and the browser studio
-// (web/studio/grabcut_crop.cpp, where the browser crops its ImageBitmap and only the small work region
-// enters the wasm heap). OpenCV core + imgproc and the engine's value types only: no files, no host.
+// grabcut_region.h - the GrabCut steps of native/backends/grabcut.h split around the pixels, so that two
+// hosts run the very same code: the native backend (native/backends/grabcut.cpp, which crops the image
+// itself) and the browser studio (web/studio/grabcut_crop.cpp, where the browser crops its ImageBitmap and
+// only the small work region enters the wasm heap). The library `aff_grabcut` (shared/CMakeLists.txt):
+// OpenCV core + imgproc (Debian's natively, tools/build_opencv_wasm.sh's under Emscripten) and the
+// engine's value types only: no files, no host, nothing of native/ or web/.
 //
 //   result<grabcut_plan> p = grabcut_plan_make(W, H, points, labels, box, opt);   // steps 1-3, no pixels
 //   if (p->box_is_mask) -> the box is the mask (step 2)
@@ -9,7 +11,7 @@
 //          (INTER_AREA natively; the browser's drawImage in the studio)
 //   result<grabcut_work_mask> m = grabcut_run_work(*p, work, opt);                 // steps 4-7
 //   m->m is p->cw x p->ch (0/1), row-major, at (p->cx, p->cy) in the image.
-// Coordinates: original pixels, boxes inclusive.
+// Coordinates: original pixels, boxes inclusive. Namespace aff (the steps are host-free).
 #pragma once
 
 #include <cstdint>
@@ -20,7 +22,7 @@
 #include "aff/geometry.h"
 #include "aff/status.h"
 
-namespace aff::native {
+namespace aff {
 
 struct grabcut_options {
     int iterations = 5;               // cv::grabCut iterCount
@@ -64,4 +66,4 @@ result<grabcut_work_mask> grabcut_run_work(const grabcut_plan& p, const uint8_t*
 // The box as a cw x ch work-region mask (steps 2 and the fallback).
 std::vector<uint8_t> grabcut_box_in_region(const grabcut_plan& p);
 
-}  // namespace aff::native
+}  // namespace aff

@@ -1,12 +1,12 @@
-// grabcut_region.cpp - see grabcut_region.h; the steps are those listed in grabcut.h.
-#include "backends/grabcut_region.h"
+// grabcut_region.cpp - see grabcut_region.h; the steps are those listed in native/backends/grabcut.h.
+#include "grabcut/grabcut_region.h"
 
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-namespace aff::native {
+namespace aff {
 
 namespace {
 int clamp_int(long v, int lo, int hi) { return int(std::clamp<long>(v, lo, hi)); }
@@ -176,4 +176,4 @@ result<grabcut_work_mask> grabcut_run_work(const grabcut_plan& p, const uint8_t*
     return out;
 }
 
-}  // namespace aff::native
+}  // namespace aff

@@ -1,0 +1,1 @@
+int fx_engine(void) { return 1; }

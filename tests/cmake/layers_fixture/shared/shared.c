@@ -1,0 +1,1 @@
+int fx_shared(void) { return 2; }
