@@ -40,3 +40,5 @@ endif()
 if(EMSCRIPTEN)
   target_compile_options(aff_engine PUBLIC -msimd128)
 endif()
+# The SAM / SAM 2 encoder and decoder I/O contract (aff/sam_contract.h), read by every host.
+target_sources(aff_engine PRIVATE src/sam_contract.cpp)

@@ -1,7 +1,7 @@
 // ort_sam.cpp - SAM / SAM 2 through ONNX Runtime's C++ API (ort_sam.h).
 //
-// ref: docs/reference/sam-onnx.md for the contracts (input/output names and shapes, which output
-// holds what); the prompt encoding, the encoder's input tensor and the mask post-processing are the
+// The contracts (input/output names and shapes, which output holds what) are the engine's table,
+// aff/sam_contract.h (ref: docs/reference/sam-onnx.md); the prompt encoding, the encoder's input tensor and the mask post-processing are the
 // engine's pure functions (aff/sam.h), used as they are.
 //
 // Choices:
@@ -26,6 +26,7 @@
 #include <cstring>
 #include <exception>
 
+#include "aff/sam_contract.h"
 #include "io/files.h"
 
 namespace aff::native {
@@ -120,65 +121,12 @@ std::string list_ios(const std::vector<io_info>& ios) {
     return s.empty() ? std::string("(none)") : s;
 }
 
-// One tensor of a contract. -1 in `shape`: any size (B, N, C, H, W).
-struct port {
-    const char* name;
-    std::vector<int64_t> shape;
-    const char* dims;  // how the contract writes it, e.g. "[B,1,256,256]"
-    bool required = true;
-};
+// The contracts themselves (names, shapes, roles) are the engine's table, aff/sam_contract.h.
+using port = sam_port;
+using contract_spec = sam_io_contract;
 
-struct contract_spec {
-    const char* what;  // "SAM 2 decoder"
-    const char* hint;  // what to do when it does not fit
-    std::vector<port> inputs, outputs;
-};
-
-const char* kHintSam1 =
-    "use a SAM encoder exported by samexporter (input_image HxWx3) with the official segment-anything "
-    "decoder export, and give the encoder first";
-const char* kHintSam2 =
-    "use a SAM 2 / 2.1 encoder/decoder pair exported by samexporter (vietanhdev/samexporter), and give the "
-    "encoder first";
-
-contract_spec encoder_spec(sam_contract c) {
-    if (c == sam_contract::sam1)
-        return {"SAM encoder",
-                kHintSam1,
-                {{"input_image", {-1, -1, 3}, "[h,w,3]"}},
-                {{"image_embeddings", {1, 256, 64, 64}, "[1,256,64,64]"}}};
-    return {"SAM 2 encoder",
-            kHintSam2,
-            {{"image", {1, 3, 1024, 1024}, "[1,3,1024,1024]"}},
-            {{"high_res_feats_0", {1, 32, 256, 256}, "[1,32,256,256]"},
-             {"high_res_feats_1", {1, 64, 128, 128}, "[1,64,128,128]"},
-             {"image_embed", {1, 256, 64, 64}, "[1,256,64,64]"}}};
-}
-
-contract_spec decoder_spec(sam_contract c) {
-    if (c == sam_contract::sam1)
-        return {"SAM decoder",
-                kHintSam1,
-                {{"image_embeddings", {1, 256, 64, 64}, "[1,256,64,64]"},
-                 {"point_coords", {1, -1, 2}, "[1,N,2]"},
-                 {"point_labels", {1, -1}, "[1,N]"},
-                 {"mask_input", {1, 1, 256, 256}, "[1,1,256,256]"},
-                 {"has_mask_input", {1}, "[1]"},
-                 {"orig_im_size", {2}, "[2]"}},
-                {{"iou_predictions", {1, -1}, "[1,C]"},
-                 {"low_res_masks", {1, -1, 256, 256}, "[1,C,256,256]"},
-                 {"masks", {1, -1, -1, -1}, "[1,C,H,W]", false}}};
-    return {"SAM 2 decoder",
-            kHintSam2,
-            {{"image_embed", {1, 256, 64, 64}, "[1,256,64,64]"},
-             {"high_res_feats_0", {1, 32, 256, 256}, "[1,32,256,256]"},
-             {"high_res_feats_1", {1, 64, 128, 128}, "[1,64,128,128]"},
-             {"point_coords", {-1, -1, 2}, "[B,N,2]"},
-             {"point_labels", {-1, -1}, "[B,N]"},
-             {"mask_input", {-1, 1, 256, 256}, "[B,1,256,256]"},
-             {"has_mask_input", {1}, "[1]"}},
-            {{"masks", {-1, -1, 256, 256}, "[B,C,256,256]"}, {"iou_predictions", {-1, -1}, "[B,C]"}}};
-}
+contract_spec encoder_spec(sam_contract c) { return sam_encoder_contract(c); }
+const contract_spec& decoder_spec(sam_contract c) { return sam_decoder_contract(c); }
 
 bool dims_fit(const std::vector<int64_t>& have, const std::vector<int64_t>& want) {
     if (have.size() != want.size()) return false;
@@ -411,16 +359,17 @@ result<std::unique_ptr<ort_encoder>> make_encoder(const std::string& path,
     sam_contract c;
     if (contract) {
         c = *contract;
-    } else if (m->input("image")) {
+    } else if (m->input(sam_port_find(sam_encoder_contract(sam_contract::sam2).inputs, sam_role::image)->name)) {
         c = sam_contract::sam2;
-    } else if (m->input("input_image")) {
+    } else if (m->input(sam_port_find(sam_encoder_contract(sam_contract::sam1).inputs, sam_role::image)->name)) {
         c = sam_contract::sam1;
     } else {
-        return model_error(
-            errc::unsupported, path,
-            "cannot tell the encoder's contract: it has neither `image` (SAM 2) nor `input_image` (SAM) "
-            "as input (its inputs are " +
-                list_ios(m->inputs) + "); " + kHintSam2);
+        return model_error(errc::unsupported, path,
+                           std::string("cannot tell the encoder's contract: it has neither `") +
+                               sam_encoder_contract(sam_contract::sam2).inputs[0].name + "` (SAM 2) nor `" +
+                               sam_encoder_contract(sam_contract::sam1).inputs[0].name +
+                               "` (SAM) as input (its inputs are " + list_ios(m->inputs) + "); " +
+                               sam_encoder_contract(sam_contract::sam2).hint);
     }
     contract_spec spec = encoder_spec(c);
     sam_encoder_input kind =
@@ -428,16 +377,16 @@ result<std::unique_ptr<ort_encoder>> make_encoder(const std::string& path,
     if (c == sam_contract::sam1) {
         // Also accepted: a SAM encoder without preprocessing, `input_image` [1,3,1024,1024] (sam.h
         // sam1_nchw).
-        const io_info* in = m->input("input_image");
+        const io_info* in = m->input(spec.inputs[0].name);
         if (in && in->shape.size() == 4) {
-            spec.inputs[0] = {"input_image", {1, 3, 1024, 1024}, "[1,3,1024,1024]"};
+            spec.inputs[0] = sam1_encoder_nchw_input();
             kind = sam_encoder_input::sam1_nchw;
         } else if (in && in->shape.size() == 3 && (in->shape[0] >= 0 || in->shape[1] >= 0)) {
             return model_error(
                 errc::unsupported, path,
-                "SAM encoder input 'input_image' has the fixed size " + dims_string(*in) +
+                "SAM encoder input '" + in->name + "' has the fixed size " + dims_string(*in) +
                     "; the contract feeds the image resized to long side 1024 (dynamic [h,w,3]): " +
-                    std::string(kHintSam1));
+                    std::string(spec.hint));
         }
     }
     status s = check_ports(*m, spec, true);
@@ -461,7 +410,11 @@ public:
                       const ort_sam_options& opt, std::string notes)
         : contract_(c), enc_(std::move(enc)), dec_(std::move(dec)), opt_(opt), notes_(std::move(notes)) {
         name_ = std::string(sam_contract_name(c)) + ":" + base_name(enc_->path());
-        full_res_ = c == sam_contract::sam1 && dec_.output("masks") != nullptr;
+        const sam_io_contract& d = sam_decoder_contract(c);
+        scores_ = sam_port_find(d.outputs, sam_role::scores);
+        low_ = sam_port_find(d.outputs, sam_role::low_res);
+        full_ = sam_port_find(d.outputs, sam_role::full_res);
+        full_res_ = full_ && dec_.output(full_->name) != nullptr;
     }
 
     std::string name() const override { return name_; }
@@ -532,18 +485,21 @@ public:
             const float orig[2] = {float(h), float(w)};
             std::vector<const char*> names;
             std::vector<Ort::Value> values;
+            const sam_io_contract& contract = sam_decoder_contract(contract_);
             for (const io_info& io : dec_.inputs) {
                 const std::string& nm = io.name;
                 names.push_back(io.name.c_str());
-                if (nm == "point_coords") {
+                const sam_port* port = sam_port_named(contract.inputs, nm);
+                assert(port);  // check_ports admitted only the contract's inputs
+                if (port->role == sam_role::points) {
                     values.push_back(float_tensor(p->coords.data(), p->coords.size(), {1, n, 2}));
-                } else if (nm == "point_labels") {
+                } else if (port->role == sam_role::labels) {
                     values.push_back(float_tensor(p->labels.data(), p->labels.size(), {1, n}));
-                } else if (nm == "mask_input") {
+                } else if (port->role == sam_role::prev_mask) {
                     values.push_back(float_tensor(mask_in, kLow, {1, 1, sam_low_res, sam_low_res}));
-                } else if (nm == "has_mask_input") {
+                } else if (port->role == sam_role::has_prev_mask) {
                     values.push_back(float_tensor(&has_mask, 1, {1}));
-                } else if (nm == "orig_im_size") {
+                } else if (port->role == sam_role::image_size) {
                     values.push_back(float_tensor(orig, 2, {2}));
                 } else {
                     const sam_embedding_tensor* t = nullptr;
@@ -553,13 +509,8 @@ public:
                     values.push_back(float_tensor(t->data.data(), t->data.size(), t->shape));
                 }
             }
-            std::vector<const char*> out_names;
-            if (contract_ == sam_contract::sam1) {
-                out_names = {"iou_predictions", "low_res_masks"};
-                if (full_res_) out_names.push_back("masks");
-            } else {
-                out_names = {"iou_predictions", "masks"};
-            }
+            std::vector<const char*> out_names = {scores_->name, low_->name};
+            if (full_res_) out_names.push_back(full_->name);
             std::vector<Ort::Value> out =
                 dec_.session->Run(Ort::RunOptions{nullptr}, names.data(), values.data(), values.size(),
                                   out_names.data(), out_names.size());
@@ -568,8 +519,8 @@ public:
             if (s_iou.size() != 2 || s_iou[0] != 1 || c < 1 ||
                 s_low != std::vector<int64_t>{1, c, sam_low_res, sam_low_res})
                 return model_error(errc::unsupported, dec_.path,
-                                   "the decoder gave iou_predictions " + shape_string(s_iou) + " and " +
-                                       out_names[1] + " " + shape_string(s_low) +
+                                   std::string("the decoder gave ") + out_names[0] + " " + shape_string(s_iou) +
+                                       " and " + out_names[1] + " " + shape_string(s_low) +
                                        "; the contract expects [1,C] and [1,C,256,256]");
             seg_result r;
             const float* iou = out[0].GetTensorData<float>();
@@ -581,7 +532,7 @@ public:
                 const std::vector<int64_t> s_full = value_shape(out[2]);
                 if (s_full != std::vector<int64_t>{1, c, h, w})
                     return model_error(errc::unsupported, dec_.path,
-                                       "the decoder gave masks " + shape_string(s_full) + " for a " +
+                                       std::string("the decoder gave ") + full_->name + " " + shape_string(s_full) + " for a " +
                                            std::to_string(w) + " x " + std::to_string(h) +
                                            " image; the contract expects [1," + std::to_string(c) + "," +
                                            std::to_string(h) + "," + std::to_string(w) + "]");
@@ -608,6 +559,9 @@ private:
     ort_model dec_;
     ort_sam_options opt_;
     std::string notes_, name_;
+    const sam_port* scores_ = nullptr;  // the decoder outputs read (aff/sam_contract.h)
+    const sam_port* low_ = nullptr;
+    const sam_port* full_ = nullptr;    // SAM 1's optional full-size masks
     bool full_res_ = false;
     bool ready_ = false;
     sam_frame frame_;
@@ -636,7 +590,7 @@ result<std::unique_ptr<image_segmenter>> ort_sam_create(sam_contract contract,
     if (!enc) return enc.error();
     result<ort_model> dec = load_model(decoder_path, opt, "decoder", notes);
     if (!dec) return dec.error();
-    const contract_spec spec = decoder_spec(contract);
+    const contract_spec& spec = decoder_spec(contract);
     status s = check_ports(*dec, spec, true);
     if (!s) return s.error();
     s = check_ports(*dec, spec, false);

@@ -30,6 +30,7 @@
 #include <onnxruntime_cxx_api.h>
 #endif
 
+#include "aff/sam_contract.h"
 #include "backends/grabcut.h"
 #include "backends/segmenters.h"
 
@@ -37,7 +38,7 @@ namespace aff::native {
 
 namespace {
 using json = nlohmann::json;
-constexpr int low_side = 256;  // SAM's low-res logits are 256 x 256 (ref: docs/reference/sam-onnx.md)
+constexpr int low_side = sam_low_res;  // SAM's low-res logits are 256 x 256 (aff/sam.h)
 constexpr size_t embeddings_kept = 3;  // images whose embeddings stay in memory (16 MiB each for SAM 2)
 }  // namespace
 
@@ -143,19 +144,28 @@ struct embedding_tensor {
 struct native_host::decoder {
     Ort::Env env{ORT_LOGGING_LEVEL_ERROR, "affordance-studio"};
     std::unique_ptr<Ort::Session> session;
+    const sam_io_contract* contract;  // aff/sam_contract.h: which input and output is which
     std::vector<std::string> inputs, outputs;
     ONNXTensorElementDataType orig_size_type = ONNX_TENSOR_ELEMENT_DATA_TYPE_FLOAT;
     // path -> tensors, most recently used first (touched only on the decoder's thread)
     std::list<std::pair<std::string, std::shared_ptr<std::vector<embedding_tensor>>>> embeddings;
 
-    explicit decoder(const std::string& file) {
+    // The graph's role for an input or output name (embedding for names the contract lacks: they are
+    // looked up in the embedding, as the encoder's outputs are).
+    sam_role input_role(const std::string& name) const {
+        const sam_port* p = sam_port_named(contract->inputs, name);
+        return p ? p->role : sam_role::embedding;
+    }
+    const sam_port* output_port(const std::string& name) const { return sam_port_named(contract->outputs, name); }
+
+    decoder(const std::string& file, sam_contract c) : contract(&sam_decoder_contract(c)) {
         Ort::SessionOptions so;
         so.SetIntraOpNumThreads(2);
         session = std::make_unique<Ort::Session>(env, file.c_str(), so);
         Ort::AllocatorWithDefaultOptions alloc;
         for (size_t i = 0; i < session->GetInputCount(); ++i) {
             inputs.emplace_back(session->GetInputNameAllocated(i, alloc).get());
-            if (inputs.back() == "orig_im_size")
+            if (input_role(inputs.back()) == sam_role::image_size)
                 orig_size_type = session->GetInputTypeInfo(i).GetTensorTypeAndShapeInfo().GetElementType();
         }
         for (size_t i = 0; i < session->GetOutputCount(); ++i)
@@ -182,7 +192,8 @@ native_host::native_host(native_host_options o) : o_(std::move(o)) {
     }
 #ifdef AFF_HAVE_ORT
     try {
-        dec_ = std::make_unique<decoder>(spec->decoder);
+        dec_ = std::make_unique<decoder>(spec->decoder, spec->kind == segmenter_kind::sam1 ? sam_contract::sam1
+                                                                                          : sam_contract::sam2);
     } catch (const std::exception& e) {
         sam_reason_ = "the SAM decoder " + spec->decoder + " could not be loaded in ONNX Runtime: " + e.what();
     }
@@ -384,7 +395,7 @@ void native_host::sam_decode(const studio::sam_decode_request& req, std::functio
                 d.embeddings.emplace_front(req.embedding_path, emb);
                 while (d.embeddings.size() > embeddings_kept) d.embeddings.pop_back();
             }
-            // Feeds by name, as the web host does (ref: docs/reference/sam-onnx.md).
+            // Feeds by role (aff/sam_contract.h), as the web host does.
             Ort::MemoryInfo mi = Ort::MemoryInfo::CreateCpu(OrtArenaAllocator, OrtMemTypeDefault);
             const int64_t n = int64_t(req.point_labels.size());
             std::vector<float> coords = req.point_coords, labels = req.point_labels;
@@ -401,15 +412,16 @@ void native_host::sam_decode(const studio::sam_decode_request& req, std::functio
                                        one = {1}, two = {2};
             for (const std::string& name : d.inputs) {
                 names.push_back(name.c_str());
-                if (name == "point_coords")
+                const sam_role role = d.input_role(name);
+                if (role == sam_role::points)
                     values.push_back(Ort::Value::CreateTensor<float>(mi, coords.data(), coords.size(), pc_shape.data(), 3));
-                else if (name == "point_labels")
+                else if (role == sam_role::labels)
                     values.push_back(Ort::Value::CreateTensor<float>(mi, labels.data(), labels.size(), pl_shape.data(), 2));
-                else if (name == "mask_input")
+                else if (role == sam_role::prev_mask)
                     values.push_back(Ort::Value::CreateTensor<float>(mi, mask_in.data(), mask_in.size(), mi_shape.data(), 4));
-                else if (name == "has_mask_input")
+                else if (role == sam_role::has_prev_mask)
                     values.push_back(Ort::Value::CreateTensor<float>(mi, &has_mask, 1, one.data(), 1));
-                else if (name == "orig_im_size") {
+                else if (role == sam_role::image_size) {
                     if (d.orig_size_type == ONNX_TENSOR_ELEMENT_DATA_TYPE_INT64)
                         values.push_back(Ort::Value::CreateTensor<int64_t>(mi, orig_i64, 2, two.data(), 1));
                     else if (d.orig_size_type == ONNX_TENSOR_ELEMENT_DATA_TYPE_INT32)
@@ -433,14 +445,23 @@ void native_host::sam_decode(const studio::sam_decode_request& req, std::functio
             out.millis = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
             const Ort::Value* low = nullptr;
             const Ort::Value* scores = nullptr;
+            const sam_port* low_port = sam_port_find(d.contract->outputs, sam_role::low_res);
+            const sam_port* score_port = sam_port_find(d.contract->outputs, sam_role::scores);
             for (size_t i = 0; i < d.outputs.size(); ++i) {
                 std::vector<int64_t> sh = res[i].GetTensorTypeAndShapeInfo().GetShape();
-                if (d.outputs[i] == "low_res_masks") low = &res[i];
-                else if (d.outputs[i] == "masks" && !low && sh.size() == 4 && sh[2] == low_side && sh[3] == low_side) low = &res[i];
-                else if (d.outputs[i] == "iou_predictions") scores = &res[i];
+                const sam_port* port = d.output_port(d.outputs[i]);
+                if (!port) continue;
+                if (port->role == sam_role::low_res && sh.size() == 4 && sh[2] == low_side && sh[3] == low_side)
+                    low = &res[i];
+                else if (port->role == sam_role::scores)
+                    scores = &res[i];
             }
-            if (!low) throw std::runtime_error("the decoder has no low-res output (`low_res_masks`, or `masks` of 256x256)");
-            if (!scores) throw std::runtime_error("the decoder has no `iou_predictions` output");
+            if (!low)
+                throw std::runtime_error(std::string("the ") + d.contract->what + " has no low-res output (`" +
+                                         low_port->name + "` " + low_port->dims + ")");
+            if (!scores)
+                throw std::runtime_error(std::string("the ") + d.contract->what + " has no `" + score_port->name +
+                                         "` output");
             std::vector<int64_t> sh = low->GetTensorTypeAndShapeInfo().GetShape();
             const size_t c = size_t(sh[1]);
             const size_t sc = scores->GetTensorTypeAndShapeInfo().GetElementCount();

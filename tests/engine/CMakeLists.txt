@@ -9,6 +9,8 @@ foreach(name review prompt chat judge overlay)
   endif()
 endforeach()
 
+list(APPEND AFF_ENGINE_TESTS sam_contract)  # aff/sam_contract.h
+
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)
   add_executable(${target} test_${name}.cpp)
@@ -34,3 +36,5 @@ target_include_directories(engine_json_lite_test PRIVATE ${CMAKE_SOURCE_DIR}/eng
 target_compile_definitions(engine_response_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
 # engine.reward also reads the six real outputs in tests/fixtures/affordance-r1-outputs.
 target_compile_definitions(engine_reward_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
+# engine.sam_contract parses the table's JSON with nlohmann-json.
+target_include_directories(engine_sam_contract_test SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})

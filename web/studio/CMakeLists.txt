@@ -1,5 +1,5 @@
 # The browser studio bundle, written to ${CMAKE_BINARY_DIR}/studio (build/wasm/studio in the wasm preset),
-# which `affordance review` serves: index.html, bridge.js, studio.js, studio.wasm and ort/ (ONNX Runtime
+# which `affordance review` serves: index.html, bridge.js, sam_contract.json, studio.js, studio.wasm and ort/ (ONNX Runtime
 # Web's single-threaded SIMD runtime, copied from the npm package tools/setup.sh installs).
 set(AFF_STUDIO_OUT ${CMAKE_BINARY_DIR}/studio)
 set(AFF_ORT_WEB_DIST ${CMAKE_SOURCE_DIR}/build/third_party/node/node_modules/onnxruntime-web/dist
@@ -57,5 +57,19 @@ foreach(f IN LISTS aff_ort_files)
                      DEPENDS ${AFF_ORT_WEB_DIST}/${f} VERBATIM)
   list(APPEND aff_bundle_outputs ${AFF_STUDIO_OUT}/ort/${f})
 endforeach()
+# sam_contract.json: the engine's SAM / SAM 2 I/O contract (aff/sam_contract.h) for bridge.js, written by
+# a tiny tool built from the engine (run under node through CMAKE_CROSSCOMPILING_EMULATOR).
+add_executable(write_sam_contract write_sam_contract.cpp)
+target_link_libraries(write_sam_contract PRIVATE aff_engine)
+if(EMSCRIPTEN)
+  target_link_options(write_sam_contract PRIVATE -sNODERAWFS=1 -sSINGLE_FILE=1 -sWASM_ASYNC_COMPILATION=0
+                      -sEXIT_RUNTIME=1)
+  set_target_properties(write_sam_contract PROPERTIES SUFFIX ".js")
+endif()
+add_custom_command(OUTPUT ${AFF_STUDIO_OUT}/sam_contract.json
+                   COMMAND ${CMAKE_COMMAND} -E make_directory ${AFF_STUDIO_OUT}
+                   COMMAND write_sam_contract ${AFF_STUDIO_OUT}/sam_contract.json
+                   DEPENDS write_sam_contract VERBATIM)
+list(APPEND aff_bundle_outputs ${AFF_STUDIO_OUT}/sam_contract.json)
 add_custom_target(affordance_studio_bundle ALL DEPENDS ${aff_bundle_outputs})
 add_dependencies(affordance_studio affordance_studio_bundle)

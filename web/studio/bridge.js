@@ -3,16 +3,14 @@
 // by the browser and downscaled while decoding, and SAM's decoder in ONNX Runtime Web on the server's
 // cached embedding. Nothing here touches the wasm heap or GL; every function returns a Promise.
 //
-// ref: docs/reference/sam-onnx.md - input names (SAM 2 samexporter: image_embed, high_res_feats_0,
-// high_res_feats_1, point_coords, point_labels, mask_input, has_mask_input; SAM 1: image_embeddings,
-// point_coords, point_labels, mask_input, has_mask_input, orig_im_size), the low-res outputs (sam2
-// `masks`, sam1 `low_res_masks`, [1, C, 256, 256]) and iou_predictions; ORT-web with a plain script tag,
-// wasmPaths set, one thread (the page is not cross-origin isolated).
+// The decoder's inputs and outputs are fed and read by role, from sam_contract.json beside this file: the
+// engine's table (engine/include/aff/sam_contract.h), written by the wasm build (web/studio/CMakeLists.txt,
+// write_sam_contract.cpp); no tensor name is spelled here. ORT-web with a plain script tag, wasmPaths set,
+// one thread (the page is not cross-origin isolated; ref: docs/reference/sam-onnx.md "Runtimes").
 (function () {
   'use strict';
 
   const token = new URLSearchParams(location.search).get('token') || '';
-  const LOW = 256;                 // SAM's low-res logits side
   const EMBEDDINGS_KEPT = 3;       // images whose embeddings stay in memory (16 MiB each for SAM 2)
 
   function withToken(url) {
@@ -173,6 +171,33 @@
   };
   function setReason(s) { if (s !== sam.reason) { sam.reason = s; sam.version++; } }
 
+  // The I/O contract table (sam_contract.json, the engine's aff/sam_contract.h), fetched once.
+  let contractTable = null;
+  function contracts() {
+    if (contractTable) return contractTable;
+    contractTable = (async () => {
+      const res = await fetch(withToken('sam_contract.json'), { headers: headers(), cache: 'no-store' });
+      if (!res.ok) throw new Error('GET sam_contract.json: HTTP ' + res.status + ' ' + (await errorText(res)) +
+                                   ' (the studio bundle is incomplete: rebuild it with tools/build.sh wasm)');
+      const t = await res.json();
+      if (!t || t.format !== 'affordance-sam-contract' || t.version !== 1 || !t.contracts)
+        throw new Error('sam_contract.json is not version 1 of the affordance-sam-contract format: rebuild the studio');
+      return t;
+    })();
+    contractTable.catch(() => { contractTable = null; });  // retried next time
+    return contractTable;
+  }
+  // The decoder contract of /api/info's sam.contract ("sam" | "sam2"), with the low-res side.
+  async function decoderContract() {
+    const [t, i] = await Promise.all([contracts(), info]);
+    const name = i && i.sam ? i.sam.contract : '';
+    const c = t.contracts[name];
+    if (!c || !c.decoder) throw new Error('the server\'s SAM contract "' + name + '" is not one of ' +
+                                          Object.keys(t.contracts).join(', ') + ' (sam_contract.json)');
+    return { decoder: c.decoder, low: t.low_res };
+  }
+  function portOf(ports, role) { return ports.find((p) => p.role === role) || null; }
+
   const info = http('GET', '/api/info', null).then((r) => {
     const text = new TextDecoder().decode(r.bytes);
     if (r.status === 0) throw new Error(r.error);
@@ -267,17 +292,20 @@
 
   async function decodeOnce(req) {
     const s = await session();
+    const { decoder, low: LOW } = await decoderContract();
     const emb = await embedding(req.embeddingPath);
     const n = req.pointLabels.length;
     const feeds = {};
     for (const name of s.inputNames) {
-      if (name === 'point_coords') feeds[name] = new ort.Tensor('float32', req.pointCoords, [1, n, 2]);
-      else if (name === 'point_labels') feeds[name] = new ort.Tensor('float32', req.pointLabels, [1, n]);
-      else if (name === 'mask_input')
+      const port = decoder.inputs.find((p) => p.name === name);
+      const role = port ? port.role : 'embedding';  // other names are looked up in the embedding
+      if (role === 'points') feeds[name] = new ort.Tensor('float32', req.pointCoords, [1, n, 2]);
+      else if (role === 'labels') feeds[name] = new ort.Tensor('float32', req.pointLabels, [1, n]);
+      else if (role === 'prev_mask')
         feeds[name] = new ort.Tensor('float32', req.maskInput || new Float32Array(LOW * LOW), [1, 1, LOW, LOW]);
-      else if (name === 'has_mask_input')
+      else if (role === 'has_prev_mask')
         feeds[name] = new ort.Tensor('float32', new Float32Array([req.maskInput ? 1 : 0]), [1]);
-      else if (name === 'orig_im_size') {
+      else if (role === 'image_size') {
         const type = inputType(s, name);
         const hw = [req.height, req.width];
         feeds[name] = type === 'int64' ? new ort.Tensor('int64', BigInt64Array.from(hw.map(BigInt)), [2])
@@ -291,13 +319,14 @@
     const t0 = performance.now();
     const out = await s.run(feeds);
     const millis = performance.now() - t0;
-    let low = out.low_res_masks;
-    if (!low && out.masks && out.masks.dims.length === 4 && out.masks.dims[2] === LOW && out.masks.dims[3] === LOW)
-      low = out.masks;
-    if (!low) throw new Error('the decoder has no low-res output (`low_res_masks`, or `masks` of 256x256); its outputs: ' +
-                              s.outputNames.join(', '));
-    const scores = out.iou_predictions;
-    if (!scores) throw new Error('the decoder has no `iou_predictions` output; its outputs: ' + s.outputNames.join(', '));
+    const lowPort = portOf(decoder.outputs, 'low_res'), scorePort = portOf(decoder.outputs, 'scores');
+    const lowOut = lowPort ? out[lowPort.name] : null;
+    const low = lowOut && lowOut.dims.length === 4 && lowOut.dims[2] === LOW && lowOut.dims[3] === LOW ? lowOut : null;
+    if (!low) throw new Error('the ' + decoder.what + ' has no low-res output (`' + (lowPort ? lowPort.name : '?') + '` ' +
+                              (lowPort ? lowPort.dims : '') + '); its outputs: ' + s.outputNames.join(', '));
+    const scores = scorePort ? out[scorePort.name] : null;
+    if (!scores) throw new Error('the ' + decoder.what + ' has no `' + (scorePort ? scorePort.name : '?') +
+                                 '` output; its outputs: ' + s.outputNames.join(', '));
     const c = low.dims[1];
     if (low.data.length !== c * LOW * LOW || scores.data.length < c)
       throw new Error('the decoder answered ' + JSON.stringify(low.dims) + ' logits and ' + scores.data.length +
