@@ -17,7 +17,8 @@
 #     $<LINK_ONLY:...> unwrapped) whose layer is another;
 #   - an include: INCLUDE_DIRECTORIES or INTERFACE_INCLUDE_DIRECTORIES pointing into another layer's
 #     folder ($<BUILD_INTERFACE:...> unwrapped);
-#   - a source: SOURCES (or INTERFACE_SOURCES) naming a file in another layer's folder.
+#   - a source: SOURCES (or INTERFACE_SOURCES) naming a file in another layer's folder, or a source whose
+#     #include "..." resolves, from the file's own folder, into another layer's folder.
 # Every violation is listed (target, its folder, the offending link / include / source) before the one
 # FATAL_ERROR. Other generator expressions are skipped: the check reads what configure knows.
 # The check is tested on a scratch project with planted violations (tests/cmake/test_layers.cmake).
@@ -173,6 +174,20 @@ function(aff_layers_check root)
         aff_layer_of_path("${root}" "${p}" dep)
         if(NOT dep STREQUAL "" AND NOT dep IN_LIST allowed)
           list(APPEND violations "target '${tgt}' (${where}/, layer ${layer}) compiles '${p}' (layer ${dep}): ${rule}")
+        elseif(p MATCHES "\\.(c|cc|cpp|cxx|h|hpp)$" AND EXISTS "${p}")
+          # #include "x" resolved against the file's own folder (a relative reach across layers).
+          file(STRINGS "${p}" lines REGEX "^[ \t]*#[ \t]*include[ \t]*\"[^\"]+\"")
+          cmake_path(GET p PARENT_PATH pdir)
+          foreach(line IN LISTS lines)
+            string(REGEX REPLACE "^[ \t]*#[ \t]*include[ \t]*\"([^\"]+)\".*" "\\1" inc "${line}")
+            cmake_path(ABSOLUTE_PATH inc BASE_DIRECTORY "${pdir}" NORMALIZE OUTPUT_VARIABLE ip)
+            if(EXISTS "${ip}")
+              aff_layer_of_path("${root}" "${ip}" dep)
+              if(NOT dep STREQUAL "" AND NOT dep IN_LIST allowed)
+                list(APPEND violations "target '${tgt}' (${where}/, layer ${layer}): '${p}' includes '${ip}' (layer ${dep}): ${rule}")
+              endif()
+            endif()
+          endforeach()
         endif()
       endforeach()
     endforeach()

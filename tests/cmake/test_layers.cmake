@@ -42,6 +42,7 @@ set(cases
   "web_links_native_alias|target 'fx_web' (web/, layer web) links 'fx::native' (layer native)"
   "web_includes_native|target 'fx_web' (web/, layer web) has the include directory '${fixture}/native' (layer native) in INCLUDE_DIRECTORIES"
   "web_compiles_native|target 'fx_web' (web/, layer web) compiles '${fixture}/native/native.c' (layer native)"
+  "web_source_includes_native|target 'fx_web' (web/, layer web): '${fixture}/web/web_reach.c' includes '${fixture}/native/native.h' (layer native)"
   "engine_links_shared|target 'fx_engine' (engine/, layer engine) links 'fx_shared' (layer shared) through LINK_LIBRARIES: engine/ may depend on engine only"
   "shared_iface_links_native|target 'fx_shared_iface' (shared/, layer shared) links 'fx_native' (layer native) through INTERFACE_LINK_LIBRARIES: shared/ may depend on engine, shared only"
 )

@@ -6,6 +6,8 @@ elseif(AFF_PLANT STREQUAL "web_links_native_alias")
   target_link_libraries(fx_web PRIVATE fx::native)
 elseif(AFF_PLANT STREQUAL "web_includes_native")
   target_include_directories(fx_web PRIVATE ${CMAKE_SOURCE_DIR}/native)
+elseif(AFF_PLANT STREQUAL "web_source_includes_native")
+  target_sources(fx_web PRIVATE web_reach.c)  # #include "../native/native.h"
 elseif(AFF_PLANT STREQUAL "web_compiles_native")
   target_sources(fx_web PRIVATE ../native/native.c)
 endif()
