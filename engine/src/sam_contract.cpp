@@ -15,10 +15,11 @@ const char* kHintSam2 =
     "encoder first";
 
 const sam_io_contract& sam1_encoder() {
-    static const sam_io_contract c{"SAM encoder",
-                                   kHintSam1,
-                                   {{"input_image", sam_role::image, {-1, -1, 3}, "[h,w,3]"}},
-                                   {{"image_embeddings", sam_role::embedding, {1, 256, 64, 64}, "[1,256,64,64]"}}};
+    static const sam_io_contract c{
+        "SAM encoder",
+        kHintSam1,
+        {{"input_image", sam_role::image, {-1, -1, 3}, "[h,w,3]"}},
+        {{"image_embeddings", sam_role::embedding, {1, 256, 64, 64}, "[1,256,64,64]"}}};
     return c;
 }
 
@@ -66,8 +67,8 @@ const sam_io_contract& sam2_decoder() {
 }
 
 nlohmann::json port_json(const sam_port& p) {
-    return {{"name", p.name},         {"role", sam_role_name(p.role)}, {"shape", p.shape},
-            {"dims", p.dims},         {"dtype", p.dtype},              {"required", p.required}};
+    return {{"name", p.name},   {"role", sam_role_name(p.role)}, {"shape", p.shape}, {"dims", p.dims},
+            {"dtype", p.dtype}, {"required", p.required}};
 }
 
 nlohmann::json contract_json(const sam_io_contract& c) {
@@ -81,16 +82,26 @@ nlohmann::json contract_json(const sam_io_contract& c) {
 
 const char* sam_role_name(sam_role r) {
     switch (r) {
-        case sam_role::image: return "image";
-        case sam_role::embedding: return "embedding";
-        case sam_role::points: return "points";
-        case sam_role::labels: return "labels";
-        case sam_role::prev_mask: return "prev_mask";
-        case sam_role::has_prev_mask: return "has_prev_mask";
-        case sam_role::image_size: return "image_size";
-        case sam_role::scores: return "scores";
-        case sam_role::low_res: return "low_res";
-        case sam_role::full_res: return "full_res";
+        case sam_role::image:
+            return "image";
+        case sam_role::embedding:
+            return "embedding";
+        case sam_role::points:
+            return "points";
+        case sam_role::labels:
+            return "labels";
+        case sam_role::prev_mask:
+            return "prev_mask";
+        case sam_role::has_prev_mask:
+            return "has_prev_mask";
+        case sam_role::image_size:
+            return "image_size";
+        case sam_role::scores:
+            return "scores";
+        case sam_role::low_res:
+            return "low_res";
+        case sam_role::full_res:
+            return "full_res";
     }
     return "?";
 }

@@ -23,10 +23,12 @@ struct want_port {
 };
 
 // The reference's tables, with the role each row's "what it holds" describes.
-const std::vector<want_port> kSam1DecoderIn = {
-    {"image_embeddings", "embedding", {1, 256, 64, 64}, true}, {"point_coords", "points", {1, -1, 2}, true},
-    {"point_labels", "labels", {1, -1}, true},                 {"mask_input", "prev_mask", {1, 1, 256, 256}, true},
-    {"has_mask_input", "has_prev_mask", {1}, true},            {"orig_im_size", "image_size", {2}, true}};
+const std::vector<want_port> kSam1DecoderIn = {{"image_embeddings", "embedding", {1, 256, 64, 64}, true},
+                                               {"point_coords", "points", {1, -1, 2}, true},
+                                               {"point_labels", "labels", {1, -1}, true},
+                                               {"mask_input", "prev_mask", {1, 1, 256, 256}, true},
+                                               {"has_mask_input", "has_prev_mask", {1}, true},
+                                               {"orig_im_size", "image_size", {2}, true}};
 const std::vector<want_port> kSam1DecoderOut = {{"iou_predictions", "scores", {1, -1}, true},
                                                 {"low_res_masks", "low_res", {1, -1, 256, 256}, true},
                                                 {"masks", "full_res", {1, -1, -1, -1}, false}};

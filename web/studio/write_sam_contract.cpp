@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
     const std::string text = aff::sam_contract_json();
     std::FILE* f = std::fopen(argv[1], "wb");
     if (!f) {
-        std::fprintf(stderr, "write_sam_contract: cannot create %s: check that its folder exists and is writable\n",
+        std::fprintf(stderr,
+                     "write_sam_contract: cannot create %s: check that its folder exists and is writable\n",
                      argv[1]);
         return 1;
     }

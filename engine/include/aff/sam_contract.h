@@ -49,7 +49,7 @@ enum class sam_role {
 const char* sam_role_name(sam_role r);
 
 struct sam_port {
-    const char* name;            // the graph's tensor name
+    const char* name;  // the graph's tensor name
     sam_role role;
     std::vector<int64_t> shape;  // -1: any size
     const char* dims;            // "[B,1,256,256]"
