@@ -12,5 +12,8 @@ endif()
 if(TARGET aff_studio AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/shared/CMakeLists.txt)
   add_subdirectory(shared)
 endif()
-# The layer check (cmake/layers.cmake) on a scratch project with planted violations.
-add_subdirectory(cmake)
+# The layer check (cmake/layers.cmake) on a scratch project with planted violations (natively: the check
+# is the same CMake code in both builds).
+if(NOT EMSCRIPTEN)
+  add_subdirectory(cmake)
+endif()

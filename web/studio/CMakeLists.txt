@@ -1,6 +1,6 @@
 # The browser studio bundle, written to ${CMAKE_BINARY_DIR}/studio (build/wasm/studio in the wasm preset),
-# which `affordance review` serves: index.html, bridge.js, sam_contract.json, studio.js, studio.wasm and ort/ (ONNX Runtime
-# Web's single-threaded SIMD runtime, copied from the npm package tools/setup.sh installs).
+# which `affordance review` serves: index.html, bridge.js, sam_contract.json, studio.js, studio.wasm and
+# ort/ (ONNX Runtime Web's single-threaded SIMD runtime, copied from the npm package tools/setup.sh installs).
 set(AFF_STUDIO_OUT ${CMAKE_BINARY_DIR}/studio)
 set(AFF_ORT_WEB_DIST ${CMAKE_SOURCE_DIR}/build/third_party/node/node_modules/onnxruntime-web/dist
     CACHE PATH "onnxruntime-web's dist folder (the studio's ort/ is copied from it)")
