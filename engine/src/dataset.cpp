@@ -1,5 +1,8 @@
 #include "aff/dataset.h"
 
+#include <cmath>
+#include <cstdint>
+
 #include "json_util.h"
 
 namespace aff {
@@ -32,9 +35,14 @@ result<rle> rle_from_json(const json& v, const std::string& path) {
     if (sz == v.end()) return make_error(errc::missing_field, "COCO RLE without 'size' [H, W]", join_path(path, "size"));
     double hw[2];
     AFF_TRY(number_array(*sz, 2, join_path(path, "size"), hw));
-    if (hw[0] < 0 || hw[1] < 0 || hw[0] != double(int64_t(hw[0])) || hw[1] != double(int64_t(hw[1])) ||
-        hw[0] > double(1 << 30) || hw[1] > double(1 << 30))
-        return make_error(errc::wrong_type, "size must be two non-negative integers [H, W]", join_path(path, "size"));
+    for (double d : hw)
+        if (!(d >= 0) || d != std::floor(d))
+            return make_error(errc::wrong_type, "size must be two non-negative integers [H, W], found " + sz->dump(),
+                              join_path(path, "size"));
+    if (hw[0] > double(1 << 30) || hw[1] > double(1 << 30))
+        return make_error(errc::invalid_rle,
+                          "size " + sz->dump() + " is too large: each of H and W must be at most 1073741824 (2^30)",
+                          join_path(path, "size"));
     const int h = int(hw[0]), w = int(hw[1]);
     auto c = v.find("counts");
     if (c == v.end()) return make_error(errc::missing_field, "COCO RLE without 'counts'", join_path(path, "counts"));
@@ -53,6 +61,10 @@ result<rle> rle_from_json(const json& v, const std::string& path) {
             const json& e = (*c)[i];
             if (!e.is_number_integer())
                 return make_error(errc::wrong_type, std::string("uncompressed counts must be integers, found ") + type_name(e),
+                                  index_path(join_path(path, "counts"), i));
+            if (e.is_number_unsigned() && e.get<uint64_t>() > uint64_t(INT64_MAX))  // shown as itself, never as -1
+                return make_error(errc::invalid_rle, "count " + e.dump() + " at index " + std::to_string(i) +
+                                                         " is larger than a COCO RLE run can be (4294967295)",
                                   index_path(join_path(path, "counts"), i));
             counts.push_back(e.get<int64_t>());
         }

@@ -26,6 +26,15 @@ struct error_probe {
         auto colon = message.find(": ");
         if (colon != std::string::npos && message.find("parse error") != std::string::npos)
             message = message.substr(colon + 2);
+        // nlohmann echoes the token it last read ("last read: '...'"): a broken RLE string can make
+        // that hundreds of characters; keep its first 40 and an ellipsis.
+        const std::string tag = "last read: '";
+        if (auto at = message.find(tag); at != std::string::npos) {
+            const size_t from = at + tag.size();
+            const size_t close = message.rfind('\'');
+            const size_t len = close != std::string::npos && close >= from ? close - from : message.size() - from;
+            if (len > 40) message = message.substr(0, from + 40) + "...'" + message.substr(from + len + 1);
+        }
         if (!last_token.empty() && last_token.size() < 40) message += " (near '" + last_token + "')";
         return false;
     }

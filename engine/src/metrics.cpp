@@ -34,6 +34,7 @@ const std::array<double, 10>& p50_95_thresholds() {
 }
 
 double sample_iou(const sample_overlap& s, empty_both_rule rule) {
+    if (s.missing) return 0.0;  // a missing prediction is IoU 0 under every rule, even with an empty GT
     if (s.union_ == 0) return rule == empty_both_rule::one ? 1.0 : 0.0;
     return double(s.intersection) / double(s.union_);
 }
@@ -47,7 +48,7 @@ seg_metrics seg_metrics_compute(const std::vector<sample_overlap>& samples, empt
     int64_t above50 = 0;
     for (const sample_overlap& s : samples) {
         if (s.missing) ++m.missing;
-        if (s.union_ == 0) {
+        if (s.union_ == 0 && !s.missing) {
             ++m.empty_both;
             if (rule == empty_both_rule::drop) continue;
         }

@@ -4,6 +4,7 @@
 #include "aff/rle.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 
 namespace aff {
@@ -206,6 +207,67 @@ status rle_decode(const rle& r, mask_span out) {
     return ok();
 }
 
+status rle_check_decodable(int64_t height, int64_t width, const std::string& what, int64_t max_pixels) {
+    if (height >= 0 && width >= 0 && (height == 0 || width <= max_pixels / height)) return ok();
+    const double px = double(height) * double(width);
+    char count[32];
+    std::snprintf(count, sizeof count, px < 1e15 ? "%.0f" : "%.3g", px);
+    return make_error(errc::unsupported,
+                      what + " is [H, W] = [" + std::to_string(height) + ", " + std::to_string(width) + "], " +
+                          count + " pixels, more than the " + std::to_string(max_pixels) +
+                          " (16384 x 16384) this tool decodes at once: check that size, or crop the mask first",
+                      "size");
+}
+
+void rle_decode_window(const rle& r, int x0, int y0, mask_span out) {
+    for (int y = 0; y < out.height; ++y) std::memset(out.row(y), 0, size_t(out.width));
+    const int64_t h = r.height, w = r.width;
+    if (h == 0 || w == 0 || out.width == 0 || out.height == 0) return;
+    // the window's columns and rows inside the RLE's extent
+    const int64_t cx0 = std::max<int64_t>(0, x0), cx1 = std::min<int64_t>(w, int64_t(x0) + out.width);
+    const int64_t cy0 = std::max<int64_t>(0, y0), cy1 = std::min<int64_t>(h, int64_t(y0) + out.height);
+    if (cx0 >= cx1 || cy0 >= cy1) return;
+    const uint64_t lo = uint64_t(cx0 * h), hi = uint64_t(cx1 * h);  // linear range of those columns
+    uint64_t pos = 0;
+    for (size_t i = 0; i < r.counts.size() && pos < hi; ++i) {
+        const uint64_t s = pos, e = pos + r.counts[i];
+        pos = e;
+        if (!(i & 1) || e <= lo || s >= e) continue;
+        const uint64_t a = std::max(s, lo), b = std::min(e, hi);
+        for (uint64_t x = a / uint64_t(h); x * uint64_t(h) < b; ++x) {
+            const uint64_t col = x * uint64_t(h);
+            const int64_t ya = std::max<int64_t>(int64_t(std::max(a, col) - col), cy0);
+            const int64_t yb = std::min<int64_t>(int64_t(std::min(b, col + uint64_t(h)) - col), cy1);
+            for (int64_t y = ya; y < yb; ++y) out.row(int(y - y0))[int64_t(x) - x0] = 1;
+        }
+    }
+}
+
+result<std::optional<point>> rle_point(const rle& r, point_method method, point_border border,
+                                       int64_t max_pixels) {
+    box b;
+    if (!rle_box(r, b)) return std::optional<point>();
+    int64_t x0 = int64_t(b.x1) - 1, y0 = int64_t(b.y1) - 1, x1 = int64_t(b.x2) + 1, y1 = int64_t(b.y2) + 1;
+    if (border == point_border::image_edge) {  // the frame stops at the image edge
+        x0 = std::max<int64_t>(0, x0);
+        y0 = std::max<int64_t>(0, y0);
+        x1 = std::min<int64_t>(r.width - 1, x1);
+        y1 = std::min<int64_t>(r.height - 1, y1);
+    }
+    const int64_t ww = x1 - x0 + 1, wh = y1 - y0 + 1;
+    if (status st = rle_check_decodable(wh, ww,
+                                        "mask [" + std::to_string(r.height) + ", " + std::to_string(r.width) +
+                                            "]: the window around its foreground",
+                                        max_pixels);
+        !st)
+        return st.error();
+    mask win{int(ww), int(wh)};
+    rle_decode_window(r, int(x0), int(y0), win.span());
+    point q;
+    if (!mask_point(win.view(), q, method)) return std::optional<point>();
+    return std::optional<point>(point{q.x + double(x0), q.y + double(y0)});
+}
+
 mask rle_to_mask(const rle& r) {
     mask m(r.width, r.height);
     status s = rle_decode(r, m.span());
@@ -273,6 +335,10 @@ status rle_from_string_into(std::string_view str, int height, int width, rle& ou
         if (m > 2) x += int64_t(cnt[m - 2]);
         if (x < 0 || x > n)
             return fail("count " + std::to_string(x) + " (run " + std::to_string(m) + ") is outside 0.." + std::to_string(n));
+        if (x > int64_t(UINT32_MAX))  // ref: cocoapi maskApi.c stores counts as 32-bit uint
+            return fail("count " + std::to_string(x) + " (run " + std::to_string(m) +
+                        ") is larger than a COCO RLE run can be (4294967295): split it into runs of at most that, "
+                        "separated by zero-length runs");
         sum += x;
         if (sum > n)
             return fail("counts sum past H*W = " + std::to_string(n) + " at run " + std::to_string(m) +
@@ -306,7 +372,17 @@ result<rle> rle_from_counts(const std::vector<int64_t>& counts, int height, int 
             return make_error(errc::invalid_rle, "count " + std::to_string(counts[i]) + " at index " +
                                                      std::to_string(i) + " is outside 0.." + std::to_string(n),
                               "counts[" + std::to_string(i) + "]");
+        if (counts[i] > int64_t(UINT32_MAX))  // ref: cocoapi maskApi.c stores counts as 32-bit uint
+            return make_error(errc::invalid_rle, "count " + std::to_string(counts[i]) + " at index " +
+                                                     std::to_string(i) +
+                                                     " is larger than a COCO RLE run can be (4294967295): split "
+                                                     "it into runs of at most that, separated by zero-length runs",
+                              "counts[" + std::to_string(i) + "]");
         sum += counts[i];
+        if (sum > n)
+            return make_error(errc::invalid_rle, "counts sum past H*W = " + std::to_string(n) + " at index " +
+                                                     std::to_string(i) + "; is size [H, W] right?",
+                              "counts[" + std::to_string(i) + "]");
         r.counts.push_back(uint32_t(counts[i]));
     }
     if (sum != n)
@@ -332,7 +408,13 @@ rle rle_empty(int height, int width) {
     rle r;
     r.height = height;
     r.width = width;
-    r.counts.push_back(uint32_t(uint64_t(height) * uint64_t(width)));
+    uint64_t n = uint64_t(height) * uint64_t(width);
+    while (n > UINT32_MAX) {  // 32-bit counts: split with zero-length foreground runs
+        r.counts.push_back(UINT32_MAX);
+        r.counts.push_back(0);
+        n -= UINT32_MAX;
+    }
+    r.counts.push_back(uint32_t(n));
     return r;
 }
 
@@ -449,6 +531,18 @@ double rle_iou(const rle& a, const rle& b) {
 
 namespace {
 
+// Appends a run of n pixels (of the value the next index holds: zeros at even indices), split into runs of
+// at most 2^32 - 1 with zero-length runs of the other value between them: counts are 32-bit, as in
+// pycocotools, while a mask may hold far more pixels (a 1e6 x 1e6 mask is 1e12).
+void push_run(std::vector<uint32_t>& c, uint64_t n) {
+    while (n > UINT32_MAX) {
+        c.push_back(UINT32_MAX);
+        c.push_back(0);
+        n -= UINT32_MAX;
+    }
+    c.push_back(uint32_t(n));
+}
+
 rle merge2(const rle& a, const rle& b, bool intersect) {
     rle out;
     out.height = a.height;
@@ -464,8 +558,8 @@ rle merge2(const rle& a, const rle& b, bool intersect) {
             return;
         }
         if (open) {
-            out.counts.push_back(uint32_t(cur_s - last));
-            out.counts.push_back(uint32_t(cur_e - cur_s));
+            push_run(out.counts, cur_s - last);
+            push_run(out.counts, cur_e - cur_s);
             last = cur_e;
         }
         open = true;
@@ -490,11 +584,11 @@ rle merge2(const rle& a, const rle& b, bool intersect) {
         }
     }
     if (open) {
-        out.counts.push_back(uint32_t(cur_s - last));
-        out.counts.push_back(uint32_t(cur_e - cur_s));
+        push_run(out.counts, cur_s - last);
+        push_run(out.counts, cur_e - cur_s);
         last = cur_e;
     }
-    out.counts.push_back(uint32_t(n - last));
+    push_run(out.counts, n - last);
     if (out.counts.size() > 1 && out.counts.back() == 0) out.counts.pop_back();
     return out;
 }

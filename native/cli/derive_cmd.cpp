@@ -2,7 +2,9 @@
 // (ref: ../shared/reference/affordance-r1.md section 3):
 //  - box: the tight inclusive bounds [xmin, ymin, xmax, ymax] of the sample's GT mask union;
 //  - point: the peak of the exact Euclidean distance transform inside the mask (default), or the
-//    centroid (--point centroid; it may lie outside the mask);
+//    centroid (--point centroid; it may lie outside the mask). The peak counts pixels outside the
+//    image as background (--point-border background, the default: the padded-border rule); the older
+//    rule (--point-border image-edge) puts the point of a mask touching the edge on the edge;
 //  - both in original pixels (gt.boxes, gt.points) and in the reasoner's 840 x 840 space
 //    (`gt_model840`: {"boxes", "points"}, x' = int(x * 840 / W + 0.5), the training-data rule);
 //  - optionally Seg-Zero's filter: prompt a segmenter with that box and point and keep the sample only
@@ -15,6 +17,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <mutex>
@@ -41,7 +44,7 @@ namespace {
 using ojson = nlohmann::ordered_json;
 
 struct derive_options {
-    std::string data, point = "peak", filter, out;
+    std::string data, point = "peak", border = "background", filter, out;
     double min_iou = 0.6;
     int threads = 0;
     bool per_mask = false, quiet = false, copy_images = false;
@@ -73,19 +76,15 @@ struct derived {
     std::string note;
 };
 
-// Box and point of one mask (RLE). The point is computed on the box grown by one pixel (clipped to the
-// image): that ring is background wherever it lies inside the image, so the distance transform of the
-// crop equals the full one inside the box, and row-major order (the tie rule) is preserved.
-bool box_and_point(const rle& r, point_method method, box& b, point& p) {
+// Box and point of one mask (RLE). The point is rle_point's: computed on the box grown by one pixel
+// (never the whole mask, so a huge mask with a small foreground costs little), under `border`.
+// Returns false for an empty mask; an error when even that window is too large to decode.
+result<bool> box_and_point(const rle& r, point_method method, point_border border, box& b, point& p) {
     if (!rle_box(r, b)) return false;
-    const mask m = rle_to_mask(r);
-    const int x0 = std::max(0, int(b.x1) - 1), y0 = std::max(0, int(b.y1) - 1);
-    const int x1 = std::min(r.width - 1, int(b.x2) + 1), y1 = std::min(r.height - 1, int(b.y2) + 1);
-    const mask_view crop(m.data() + size_t(y0) * size_t(r.width) + size_t(x0), x1 - x0 + 1, y1 - y0 + 1,
-                         r.width);
-    point q;
-    if (!mask_point(crop, q, method)) return false;
-    p = {q.x + x0, q.y + y0};
+    result<std::optional<point>> q = rle_point(r, method, border);
+    if (!q) return q.error();
+    if (!q->has_value()) return false;
+    p = **q;
     return true;
 }
 
@@ -97,12 +96,21 @@ void parallel_for(size_t n, unsigned threads, F&& fn) {
         return;
     }
     std::atomic<size_t> next{0};
+    std::exception_ptr first;  // an exception in a worker is rethrown here (main's handler reports it)
+    std::mutex mu;
     std::vector<std::thread> pool;
     for (unsigned k = 0; k < threads; ++k)
         pool.emplace_back([&, k] {
-            for (size_t i; (i = next.fetch_add(1)) < n;) fn(i, k);
+            try {
+                for (size_t i; (i = next.fetch_add(1)) < n;) fn(i, k);
+            } catch (...) {
+                std::lock_guard<std::mutex> lk(mu);
+                if (!first) first = std::current_exception();
+                next = n;
+            }
         });
     for (auto& t : pool) t.join();
+    if (first) std::rethrow_exception(first);
 }
 
 // Sets `key` in a sample's extra JSON (other fields kept as they are).
@@ -124,6 +132,15 @@ int run_derive(const derive_options& o) {
         std::fprintf(
             stderr,
             "error: --point must be 'peak' (distance-transform peak, the Seg-Zero recipe) or 'centroid'\n");
+        return 2;
+    }
+    point_border border;
+    if (o.border == "background") {
+        border = point_border::background;
+    } else if (o.border == "image-edge") {
+        border = point_border::image_edge;
+    } else {
+        std::fprintf(stderr, "error: --point-border must be 'background' (default) or 'image-edge'\n");
         return 2;
     }
     if (!(o.min_iou >= 0 && o.min_iou <= 1)) {
@@ -199,16 +216,29 @@ int run_derive(const derive_options& o) {
             for (const rle* r : sources) {
                 box b;
                 point p;
-                if (box_and_point(*r, method, b, p)) {
+                result<bool> got = box_and_point(*r, method, border, b, p);
+                if (!got) {
+                    d.failed = true;
+                    d.why = "sample '" + s.id + "': GT mask " + error_string(got.error());
+                    return;
+                }
+                if (*got) {
                     d.boxes.push_back(b);
                     d.points.push_back(p);
                 }
             }
             d.empty = d.boxes.empty();
+            status decodable = spec && !d.empty
+                                   ? rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (the filter "
+                                                                            "decodes the segmenter's mask)")
+                                   : ok();
             if (spec && d.empty) {
                 d.filtered = true;
                 d.keep = false;
                 d.note = "empty GT mask: nothing to prompt with";
+            } else if (spec && !decodable) {
+                d.failed = true;
+                d.why = error_string(decodable.error());
             } else if (spec) {
                 image_segmenter& seg = *segs[worker];
                 const std::string path = native::path_join(ds.dir, s.image);
@@ -318,15 +348,15 @@ int run_derive(const derive_options& o) {
         if (d.filtered) {
             ojson f = ojson::object();
             f["segmenter"] = seg_name;
-            f["iou"] = std::round(d.iou * 1e6) / 1e6;
+            f["iou"] = d.iou;  // the exact double (shortest round-trip text): compared with min_iou later
             f["min_iou"] = o.min_iou;
             set_extra(s, "gt_filter", f);
         }
         if (!d.keep) {
             ++dropped;
             if (drop_examples.size() < 5)
-                drop_examples.push_back("'" + s.id + "' (" +
-                                        (d.note.empty() ? "IoU " + std::to_string(d.iou) : d.note) + ")");
+                drop_examples.push_back("'" + s.id + "' (" + (d.note.empty() ? "IoU " + ojson(d.iou).dump() : d.note) +
+                                        ")");
             dropped_lines += sample_to_json(s) + "\n";
             continue;
         }
@@ -390,7 +420,10 @@ int run_derive(const derive_options& o) {
                  in_place ? "rewritten in place" : "new folder");
     std::fprintf(
         stderr, "  samples %zu: boxes/points derived %lld (%s, %s), empty GT %lld, failed %lld, %.2f s\n", n,
-        (long long)derived_n, method == point_method::centroid ? "centroid" : "distance-transform peak",
+        (long long)derived_n,
+        method == point_method::centroid             ? "centroid"
+        : border == point_border::background ? "distance-transform peak, outside the image is background"
+                                             : "distance-transform peak, image edge not background",
         o.per_mask ? "one per GT mask" : "one for the GT union", (long long)empty, (long long)failed, secs);
     if (spec)
         std::fprintf(stderr, "  filter %s, IoU >= %g: kept %zu, dropped %lld (written to %s)\n",
@@ -421,7 +454,15 @@ void derive_register(CLI::App& app, int& exit_code) {
                                      "GT boxes and points from GT masks (Seg-Zero recipe), in original "
                                      "pixels and the 840 space; optional segmenter filter");
     c->add_option("--data", o->data, "Dataset folder (samples.jsonl)")->required();
-    c->add_option("--point", o->point, "Point rule: peak (distance-transform peak, default) or centroid");
+    c->add_option("--point", o->point,
+                  "Point rule: peak (default: the pixel farthest from the background, the centre of the largest "
+                  "inscribed circle; always inside the mask) or centroid (may lie outside the mask)");
+    c->add_option("--point-border", o->border,
+                  "How the peak treats the image edge: background (default: pixels outside the image count "
+                  "as background, so a mask touching the edge gets its point away from the edge) or "
+                  "image-edge (the old rule: only background pixels inside the image count; a left-half "
+                  "mask gets a point on the edge, x = 0)")
+        ->check(CLI::IsMember({"background", "image-edge"}));
     c->add_option(
         "--filter-segmenter", o->filter,
         std::string("Seg-Zero filter: keep a sample only if this segmenter, prompted with the box and point, "

@@ -4,13 +4,16 @@
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <exception>
 #include <memory>
+#include <mutex>
 #include <nlohmann/json.hpp>
 #include <thread>
 
 #include "aff/eval.h"
 #include "aff/heatmap.h"
 #include "aff/metrics.h"
+#include "aff/rle.h"
 #include "cli/commands.h"
 #include "io/dataset_io.h"
 #include "io/files.h"
@@ -21,7 +24,7 @@ namespace {
 
 struct eval_options {
     std::string data, pred, json_out, per_sample_out, empty_both = "zero", heatmap;
-    bool skip_bad = false;
+    bool skip_bad = false, allow_empty = false;
     int threads = 0;
     int list_missing = 10;
 };
@@ -47,12 +50,21 @@ void parallel_for(size_t n, int threads, F&& fn) {
         return;
     }
     std::atomic<size_t> next{0};
+    std::exception_ptr first;  // an exception in a worker is rethrown here (main's handler reports it)
+    std::mutex mu;
     std::vector<std::thread> pool;
     for (unsigned k = 0; k < t; ++k)
         pool.emplace_back([&] {
-            for (size_t i; (i = next.fetch_add(1)) < n;) fn(i);
+            try {
+                for (size_t i; (i = next.fetch_add(1)) < n;) fn(i);
+            } catch (...) {
+                std::lock_guard<std::mutex> lk(mu);
+                if (!first) first = std::current_exception();
+                next = n;
+            }
         });
     for (auto& th : pool) th.join();
+    if (first) std::rethrow_exception(first);
 }
 
 
@@ -76,20 +88,33 @@ int run_eval(const eval_options& o) {
     result<native::dataset> ds = native::dataset_load(o.data, lo);
     if (!ds) {
         print_error(ds.error());
-        std::fprintf(stderr, "fix the line, or pass --skip-bad to report bad lines and go on\n");
+        native::print_load_hint(ds.error());
         return 1;
     }
     result<native::prediction_set> ps = native::predictions_load(o.pred, &ds.value(), lo);
     if (!ps) {
         print_error(ps.error());
-        std::fprintf(stderr, "fix the line, or pass --skip-bad to report bad lines and go on\n");
+        native::print_load_hint(ps.error());
         return 1;
     }
     for (const error& e : ds->report.problems) std::fprintf(stderr, "skipped: %s\n", error_string(e).c_str());
     for (const error& e : ps->report.problems) std::fprintf(stderr, "skipped: %s\n", error_string(e).c_str());
+    // An empty dataset or predictions file gives metrics that mean nothing (all 0): say so.
+    if (ds->samples.empty() || ps->preds.empty()) {
+        const bool no_samples = ds->samples.empty();
+        std::fprintf(stderr, "%s: %s\n", o.allow_empty ? "warning" : "error",
+                     no_samples ? ("the dataset " + o.data + " has no samples: there is nothing to score").c_str()
+                                : ("the predictions file " + o.pred + " has no predictions: every sample would " +
+                                   "count as missing (IoU 0)").c_str());
+        if (!o.allow_empty) {
+            std::fprintf(stderr, "check --data and --pred (pass --allow-empty to score it anyway)\n");
+            return 1;
+        }
+    }
 
     const size_t n = ds->samples.size();
     std::vector<sample_result> res(n);
+    std::atomic<int64_t> skipped_in_eval{0};  // lines --skip-bad left out here (size mismatch, ...)
     parallel_for(n, o.threads, [&](size_t i) {
         const sample& s = ds->samples[i];
         sample_result& r = res[i];
@@ -106,8 +131,9 @@ int run_eval(const eval_options& o) {
             error e = ev.error();
             e.file = o.pred;
             e.line = ps->line_of[it->second];
-            if (o.skip_bad) {  // report it, and count the sample as missing
+            if (o.skip_bad) {  // report it, count the line as skipped and the sample as missing
                 std::fprintf(stderr, "skipped: %s\n", error_string(e).c_str());
+                ++skipped_in_eval;
                 p = nullptr;
                 ev = eval_sample(s, *gt, nullptr);
             } else {
@@ -125,6 +151,13 @@ int run_eval(const eval_options& o) {
         r.gt_area = ev->gt_area;
         r.pred_area = ev->pred_area;
         if (heat) {
+            if (status st = rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (heat maps decode it)");
+                !st) {
+                r.has_error = true;
+                r.err = st.error();
+                r.err.file = native::path_join(o.data, "samples.jsonl");
+                return;
+            }
             result<heatmap> g = native::dataset_gt_heatmap(*ds, s);
             if (!g) {
                 r.has_error = true;
@@ -191,8 +224,10 @@ int run_eval(const eval_options& o) {
     j["sum_intersection"] = m.sum_intersection;
     j["sum_union"] = m.sum_union;
     j["samples"] = n;
-    j["predictions_read"] = ps->preds.size();
-    j["skipped_lines"] = ds->report.skipped + ps->report.skipped;
+    // predictions_read: the lines that were scored; skipped_lines: every line --skip-bad left out (bad
+    // JSON, unknown or duplicate ids, and lines whose masks do not fit their sample).
+    j["predictions_read"] = int64_t(ps->preds.size()) - skipped_in_eval.load();
+    j["skipped_lines"] = ds->report.skipped + ps->report.skipped + skipped_in_eval.load();
     j["missing_ids"] = missing;
     if (heat) {
         nlohmann::ordered_json h;
@@ -209,8 +244,16 @@ int run_eval(const eval_options& o) {
     const bool json_stdout = o.json_out == "-";
     FILE* table = json_stdout ? stderr : stdout;
     std::fprintf(table, "affordance eval: %s vs %s\n", o.pred.c_str(), o.data.c_str());
-    std::fprintf(table, "  samples %zu, counted %lld, missing %lld (IoU 0), empty GT and prediction %lld (rule: %s)\n", n,
-                 (long long)m.count, (long long)m.missing, (long long)m.empty_both, empty_both_name(m.rule));
+    // ref: docs/metrics.md: a missing prediction is IoU 0 and counted under every rule; the rule applies
+    // only to samples whose GT and (present) prediction are both empty.
+    std::fprintf(table,
+                 "  samples %zu, counted %lld, missing %lld (IoU 0 under every rule), empty GT and empty "
+                 "prediction %lld (rule: %s%s)\n",
+                 n, (long long)m.count, (long long)m.missing, (long long)m.empty_both, empty_both_name(m.rule),
+                 m.empty_both == 0                       ? ""
+                 : m.rule == empty_both_rule::drop ? ", not counted"
+                 : m.rule == empty_both_rule::one  ? ", IoU 1"
+                                                   : ", IoU 0");
     std::fprintf(table, "  %-9s %8s %8s\n", "metric", "value", "percent");
     auto row = [&](const char* name, double v) { std::fprintf(table, "  %-9s %8.4f %7.2f%%\n", name, v, 100 * v); };
     row("gIoU", m.giou);
@@ -288,6 +331,8 @@ void eval_register(CLI::App& app, int& exit_code) {
     c->add_option("--heatmap", o->heatmap, "Also compute KLD, SIM, NSS: r1 (Affordance-R1 zero_shot.py) or locate (LOCATE test.py)")
         ->check(CLI::IsMember({"r1", "locate"}));
     c->add_flag("--skip-bad", o->skip_bad, "Report bad lines and go on (they count as missing) instead of failing");
+    c->add_flag("--allow-empty", o->allow_empty,
+                "Score an empty dataset or predictions file with a warning (default: an error, exit 1)");
     c->add_option("--threads", o->threads, "Worker threads (default: all cores)");
     c->callback([o, &exit_code] { exit_code = run_eval(*o); });
 }

@@ -12,6 +12,7 @@
 // was not, by reason). The work is aff::native::export_dataset (io/export.h), which the review server
 // calls in-process; the command prints its report.
 #include <algorithm>
+#include <cmath>
 #include <cctype>
 #include <cstdio>
 #include <filesystem>
@@ -104,20 +105,10 @@ struct item {
     point p;
 };
 
-// The distance-transform peak of a mask, computed on its box grown by one pixel (exact: every
-// foreground pixel's nearest background pixel lies inside that frame, and ties keep row-major order).
-point part_point(const rle& r, const box& b) {
-    mask full = rle_to_mask(r);
-    const int x0 = std::max(0, int(b.x1) - 1), y0 = std::max(0, int(b.y1) - 1);
-    const int x1 = std::min(r.width - 1, int(b.x2) + 1), y1 = std::min(r.height - 1, int(b.y2) + 1);
-    mask_view crop(full.data() + size_t(y0) * size_t(r.width) + size_t(x0), x1 - x0 + 1, y1 - y0 + 1, r.width);
-    point p;
-    mask_point(crop, p);
-    return {p.x + x0, p.y + y0};
-}
-
 // ref: affordance-r1.md section 3 (Seg-Zero's GT recipe): tight inclusive box, distance-transform peak.
-std::vector<item> items_of(const sample& s, const record& rec) {
+// The peak is rle_point's, the rule `affordance derive` uses (computed on the box grown by one pixel,
+// outside the image counted as background). An error when a part's window is too large to decode.
+result<std::vector<item>> items_of(const sample& s, const record& rec) {
     std::vector<item> out;
     if (!rec.pred && !rec.fixed && !s.gt_boxes.empty() && s.gt_boxes.size() == s.gt_points.size()) {
         for (size_t i = 0; i < s.gt_boxes.size(); ++i) out.push_back({s.gt_boxes[i], s.gt_points[i]});
@@ -126,7 +117,13 @@ std::vector<item> items_of(const sample& s, const record& rec) {
     for (const rle& r : rec.parts) {
         box b;
         if (!rle_box(r, b)) continue;
-        out.push_back({b, part_point(r, b)});
+        result<std::optional<point>> p = rle_point(r);
+        if (!p) {
+            error e = p.error();
+            e.message = "sample '" + s.id + "': " + e.message;
+            return e;
+        }
+        if (p->has_value()) out.push_back({b, **p});
     }
     return out;
 }
@@ -572,6 +569,8 @@ result<export_report> export_dataset(const export_options& o) {
             used.insert(name);
             const std::string rel = "masks/" + name + ".png";
             mask_file[s.id] = rel;
+            if (status big = rle_check_decodable(s.height, s.width, "sample '" + s.id + "'"); !big)
+                return big.error();
             mask m = rle_to_mask(r.merged);
             std::vector<uint8_t> png = png_encode_mask(m.view());
             status st = file_write_atomic(path_join(o.out, rel), std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
@@ -592,7 +591,9 @@ result<export_report> export_dataset(const export_options& o) {
         for (const record& r : recs) {
             const sample& s = ds->samples[r.index];
             const extent img{s.width, s.height};
-            std::vector<item> items = items_of(s, r);
+            result<std::vector<item>> got = items_of(s, r);
+            if (!got) return got.error();
+            const std::vector<item>& items = *got;
             ojson l;
             l["id"] = s.id;
             l["problem"] = s.instruction;

@@ -1,6 +1,7 @@
 // `affordance mask to-rle | to-png | info`: getting masks in and out of COCO RLE.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <nlohmann/json.hpp>
 
 #include "aff/dataset.h"
@@ -92,6 +93,15 @@ void mask_register(CLI::App& app, int& exit_code) {
             exit_code = 1;
             return;
         }
+        if (status st = rle_check_decodable(r->height, r->width,
+                                            "the RLE of " + (rle_arg->empty() || (*rle_arg)[0] != '{'
+                                                                 ? *rle_arg
+                                                                 : std::string("--rle")));
+            !st) {
+            print_error(st.error());
+            exit_code = 1;
+            return;
+        }
         mask mk = rle_to_mask(*r);
         std::vector<uint8_t> bytes = png_encode_mask(mk.view());
         status w = native::file_write_atomic(*out, std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()));
@@ -108,7 +118,13 @@ void mask_register(CLI::App& app, int& exit_code) {
     CLI::App* info = m->add_subcommand("info", "Area, COCO bbox [x,y,w,h], inclusive box and representative points of a mask");
     info->add_option("png", *info_png, "Mask image");
     info->add_option("--rle", *info_rle, "A file holding one RLE object, or the JSON text itself");
-    info->callback([info_png, info_rle, &exit_code] {
+    auto info_border = std::make_shared<std::string>("background");
+    info->add_option("--point-border", *info_border,
+                     "How the point (distance-transform peak) treats the image edge: background (default, as "
+                     "`affordance derive`: outside the image counts as background) or image-edge (only "
+                     "background pixels inside the image count)")
+        ->check(CLI::IsMember({"background", "image-edge"}));
+    info->callback([info_png, info_rle, info_border, &exit_code] {
         if (info_png->empty() == info_rle->empty()) {
             std::fprintf(stderr, "error: give either a PNG path or --rle (exactly one)\n");
             exit_code = 2;
@@ -140,12 +156,22 @@ void mask_register(CLI::App& app, int& exit_code) {
         box b;
         if (rle_box(r, b)) {
             j["box"] = {num(b.x1), num(b.y1), num(b.x2), num(b.y2)};
-            mask mk = rle_to_mask(r);
-            point p, c;
-            mask_point(mk.view(), p, point_method::distance_peak);
-            mask_point(mk.view(), c, point_method::centroid);
-            j["point"] = {num(p.x), num(p.y)};
-            j["centroid"] = {num(c.x), num(c.y)};
+            // both computed on the box grown by one pixel, never decoding the whole mask
+            const point_border border =
+                *info_border == "image-edge" ? point_border::image_edge : point_border::background;
+            result<std::optional<point>> p = rle_point(r, point_method::distance_peak, border);
+            result<std::optional<point>> c = p ? rle_point(r, point_method::centroid, border) : p;
+            if (!p || !c) {
+                error e = (!p ? p : c).error();
+                e.file = info_png->empty() ? (info_rle->empty() || (*info_rle)[0] != '{' ? *info_rle : "--rle")
+                                           : *info_png;
+                e.message = "cannot compute the point: " + e.message;
+                print_error(e);
+                exit_code = 1;
+                return;
+            }
+            j["point"] = {num((*p)->x), num((*p)->y)};
+            j["centroid"] = {num((*c)->x), num((*c)->y)};
         } else {
             j["box"] = nullptr;
             j["point"] = nullptr;

@@ -46,7 +46,7 @@ using ojson = nlohmann::ordered_json;
 struct segment_options {
     std::string data, pred, spec, cache, out;
     int threads = 0;
-    bool skip_bad = false, gt_prompts = false, restart = false, quiet = false, cuda = false;
+    bool skip_bad = false, gt_prompts = false, restart = false, quiet = false, cuda = false, allow_empty = false;
 };
 
 void print_error(const error& e) {
@@ -72,7 +72,7 @@ struct work_line {
 // The result of one line: its output text (one JSON line, with '\n') and what to count.
 struct line_result {
     std::string text;
-    int items = 0, segmented = 0, clipped = 0, fallbacks = 0;
+    int items = 0, segmented = 0, clipped = 0, fallbacks = 0, invalid = 0, off_image = 0;
     bool no_answer = false, failed = false;
     std::optional<error> fatal;  // an error that stops the run (without --skip-bad)
 };
@@ -101,16 +101,47 @@ answer_item item_from_prediction(const prediction_item& it) {
     return a;
 }
 
-// The item as written to OUT: mapped to original pixels (not clipped; `clipped` tells).
-ojson item_json(const answer_item& a, coord_space space, extent img) {
+// The text of a coordinate that JSON cannot hold as a number ("inf", "-inf", "nan").
+std::string nonfinite_text(double v) { return std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf"; }
+
+// The item as written to OUT: mapped to original pixels (not clipped; `clipped` tells). A box or point
+// with a non-finite coordinate (a huge or infinite number in the answer, or one the 840 -> original
+// mapping overflowed) is not written as numbers: JSON has none for it, and a null would make every
+// reader reject the line. It goes into `invalid` (why, with the values as text) and the item keeps its
+// other fields; `why` gets the reason.
+ojson item_json(const answer_item& a, coord_space space, extent img, std::string* why) {
     ojson o = ojson::object();
+    std::vector<std::string> bad;
+    auto finite_all = [](std::initializer_list<double> v) {
+        for (double x : v)
+            if (!std::isfinite(x)) return false;
+        return true;
+    };
+    auto as_text = [&](std::initializer_list<double> v) {
+        ojson arr = ojson::array();
+        for (double x : v) arr.push_back(std::isfinite(x) ? json_number(x) : ojson(nonfinite_text(x)));
+        return arr.dump();
+    };
+    const char* mapped = space == coord_space::model840 ? " after mapping from the 840 space" : "";
     if (a.bbox_ok) {
         box b = space == coord_space::model840 ? box_model_to_original(a.bbox, img) : a.bbox;
-        o["bbox_2d"] = {json_number(b.x1), json_number(b.y1), json_number(b.x2), json_number(b.y2)};
+        if (finite_all({b.x1, b.y1, b.x2, b.y2}))
+            o["bbox_2d"] = {json_number(b.x1), json_number(b.y1), json_number(b.x2), json_number(b.y2)};
+        else
+            bad.push_back("bbox_2d " + as_text({b.x1, b.y1, b.x2, b.y2}) + " has a non-finite coordinate" + mapped);
     }
     if (a.point_ok) {
         point p = space == coord_space::model840 ? point_model_to_original(a.point, img) : a.point;
-        o["point_2d"] = {json_number(p.x), json_number(p.y)};
+        if (finite_all({p.x, p.y}))
+            o["point_2d"] = {json_number(p.x), json_number(p.y)};
+        else
+            bad.push_back("point_2d " + as_text({p.x, p.y}) + " has a non-finite coordinate" + mapped);
+    }
+    if (!bad.empty()) {
+        std::string w;
+        for (const std::string& b : bad) w += (w.empty() ? "" : "; ") + b;
+        o["invalid"] = w + ": not segmented (empty mask)";
+        if (why) *why = w;
     }
     if (a.affordance_ok) o["affordance"] = a.affordance;
     if (!a.extra_json.empty()) {
@@ -208,9 +239,23 @@ line_result segment_line(const run_context& ctx, worker_state& ws, const work_li
             }
             items.push_back(std::move(a));
         }
-        if (items.empty()) notes.push_back("the sample has no GT boxes or points: empty prediction");
+        if (items.empty())
+            notes.push_back("the sample has no GT boxes or points (run `affordance derive` first): empty "
+                            "prediction");
     } else if (w.has_items_key) {
-        for (const prediction_item& it : w.pred.items) items.push_back(item_from_prediction(it));
+        const ojson& in_items = w.line["items"];
+        for (size_t k = 0; k < w.pred.items.size(); ++k) {
+            answer_item a = item_from_prediction(w.pred.items[k]);
+            // unknown keys of the input item are kept (an earlier run's `invalid`, ...)
+            if (k < in_items.size() && in_items[k].is_object()) {
+                ojson extra = ojson::object();
+                for (auto it = in_items[k].begin(); it != in_items[k].end(); ++it)
+                    if (it.key() != "bbox_2d" && it.key() != "point_2d" && it.key() != "affordance")
+                        extra[it.key()] = it.value();
+                if (!extra.empty()) a.extra_json = extra.dump();
+            }
+            items.push_back(std::move(a));
+        }
         space = w.items_space;
         if (items.empty()) notes.push_back("'items' is empty: empty prediction");
     } else if (w.pred.response) {
@@ -240,10 +285,38 @@ line_result segment_line(const run_context& ctx, worker_state& ws, const work_li
     if (!items.empty() && image_error) failure = image_error;
     for (size_t i = 0; i < items.size() && !failure; ++i) {
         const answer_item& a = items[i];
-        items_out.push_back(item_json(a, space, img));
+        std::string invalid_why;
+        items_out.push_back(item_json(a, space, img, &invalid_why));
         bool was_clipped = false;
         std::optional<seg_request> req = seg_request_from_item(a, space, img, &was_clipped);
         ++r.items;
+        if (!invalid_why.empty()) {
+            ++r.invalid;
+            item_masks.push_back(rle_json(rle_empty(img.height, img.width)));
+            scores.push_back({{"candidates", ojson::array()}, {"chosen", -1}});
+            clipped.push_back(false);
+            notes.push_back("item " + std::to_string(i) + ": invalid: " + invalid_why +
+                            ": not segmented (empty mask)");
+            continue;
+        }
+        // A box with no pixel inside the image gets no mask: clipping would turn it into a strip along
+        // the edge (or a corner pixel) that the answer never meant.
+        if (req) {
+            const box ub = space == coord_space::model840 ? box_model_to_original(a.bbox, img) : a.bbox;
+            if (ub.x2 < 0 || ub.y2 < 0 || ub.x1 > img.width - 1.0 || ub.y1 > img.height - 1.0) {
+                ++r.off_image;
+                item_masks.push_back(rle_json(rle_empty(img.height, img.width)));
+                scores.push_back({{"candidates", ojson::array()}, {"chosen", -1}});
+                clipped.push_back(false);
+                notes.push_back("item " + std::to_string(i) + ": the box " + items_out.back()["bbox_2d"].dump() +
+                                " has no pixel inside the " + std::to_string(img.width) + "x" +
+                                std::to_string(img.height) +
+                                " image: not segmented (empty mask). This is what wrong coordinates look like: "
+                                "840-space boxes read as original pixels or the reverse; check the line's "
+                                "'coords' (or 'items_coords')");
+                continue;
+            }
+        }
         if (!req) {
             item_masks.push_back(rle_json(rle_empty(img.height, img.width)));
             scores.push_back({{"candidates", ojson::array()}, {"chosen", -1}});
@@ -514,7 +587,7 @@ int run_segment(const segment_options& o) {
     result<native::dataset> ds = native::dataset_load(o.data, lo);
     if (!ds) {
         print_error(ds.error());
-        std::fprintf(stderr, "fix the line, or pass --skip-bad to report bad lines and go on\n");
+        native::print_load_hint(ds.error());
         return 1;
     }
     for (const error& e : ds->report.problems) std::fprintf(stderr, "skipped: %s\n", error_string(e).c_str());
@@ -576,6 +649,31 @@ int run_segment(const segment_options& o) {
             w.pred.id = ds->samples[i].id;
             w.sample = i;
             work.push_back(std::move(w));
+        }
+    }
+
+    // Nothing to segment, or nothing to prompt with: say so before any work.
+    if (work.empty()) {
+        std::fprintf(stderr, "%s: %s\n", o.allow_empty ? "warning" : "error",
+                     o.pred.empty() ? ("the dataset " + o.data + " has no samples").c_str()
+                                    : ("no line of " + o.pred + " is left to segment").c_str());
+        if (!o.allow_empty) {
+            std::fprintf(stderr, "check --data and --pred (pass --allow-empty to write an empty output)\n");
+            return 1;
+        }
+    }
+    if (o.gt_prompts && !work.empty()) {
+        bool any = false;
+        for (const work_line& w : work) {
+            const sample& s = ds->samples[w.sample];
+            any = any || !s.gt_boxes.empty() || !s.gt_points.empty();
+        }
+        if (!any) {
+            std::fprintf(stderr,
+                         "error: --gt-prompts: no GT boxes or points in %s: run `affordance derive --data %s` "
+                         "first (it derives them from the GT masks)\n",
+                         o.data.c_str(), o.data.c_str());
+            return 1;
         }
     }
 
@@ -665,8 +763,24 @@ int run_segment(const segment_options& o) {
             std::vector<line_result> res;
             bool fatal = false;
             for (size_t i = groups[g].first; i < groups[g].second && !fatal; ++i) {
-                std::optional<error> img_err = prepare_image(ctx, ws, work[i]);
-                res.push_back(segment_line(ctx, ws, work[i], img_err));
+                // An exception (std::bad_alloc on an image too large for this machine, ...) stops the run
+                // with an error naming the line; the lines before it stay committed in OUT.partial.
+                std::string thrown;
+                try {
+                    std::optional<error> img_err = prepare_image(ctx, ws, work[i]);
+                    res.push_back(segment_line(ctx, ws, work[i], img_err));
+                } catch (const std::bad_alloc&) {
+                    thrown = "out of memory (std::bad_alloc)";
+                } catch (const std::exception& e) {
+                    thrown = std::string("internal error: ") + e.what();
+                }
+                if (!thrown.empty()) {
+                    line_result lr;
+                    error e = make_error(errc::io_error, "sample '" + work[i].pred.id + "': " + thrown);
+                    if (work[i].line_no > 0) e = at_line(e, o.pred, work[i].line_no);
+                    lr.fatal = e;
+                    res.push_back(std::move(lr));
+                }
                 fatal = res.back().fatal.has_value();
             }
             if (fatal) stop = true;
@@ -684,7 +798,8 @@ int run_segment(const segment_options& o) {
     const bool tty = ::isatty(2) != 0;
     const size_t total = work.size();
     size_t committed = start;
-    int64_t n_items = 0, n_segmented = 0, n_clipped = 0, n_no_answer = 0, n_failed = 0, n_fallbacks = 0;
+    int64_t n_items = 0, n_segmented = 0, n_clipped = 0, n_no_answer = 0, n_failed = 0, n_fallbacks = 0,
+            n_invalid = 0, n_off_image = 0;
     std::optional<error> fatal;
     auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(10);
     const auto t_work = std::chrono::steady_clock::now();
@@ -723,6 +838,8 @@ int run_segment(const segment_options& o) {
             n_segmented += r.segmented;
             n_clipped += r.clipped;
             n_fallbacks += r.fallbacks;
+            n_invalid += r.invalid;
+            n_off_image += r.off_image;
             n_no_answer += r.no_answer;
             n_failed += r.failed;
         }
@@ -749,14 +866,25 @@ int run_segment(const segment_options& o) {
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::fprintf(stderr,
                  "affordance segment: %zu lines -> %s (segmenter %s, prompts %s, %u worker%s) in %.2f s\n"
-                 "  items %lld, segmented %lld, clipped %lld, backend fallbacks %lld; no parseable answer "
-                 "%lld; failed samples %lld; "
+                 "  items %lld, segmented %lld, clipped %lld, invalid (non-finite) %lld, box outside the image "
+                 "%lld, backend fallbacks %lld; no parseable answer %lld; failed samples %lld; "
                  "skipped input lines %lld%s\n",
                  total, o.out.c_str(), ctx.seg_name.c_str(), ctx.prompts, unsigned(workers.size()),
                  workers.size() == 1 ? "" : "s", secs, (long long)n_items, (long long)n_segmented,
-                 (long long)n_clipped, (long long)n_fallbacks, (long long)n_no_answer, (long long)n_failed,
-                 (long long)skipped_lines,
+                 (long long)n_clipped, (long long)n_invalid, (long long)n_off_image, (long long)n_fallbacks,
+                 (long long)n_no_answer, (long long)n_failed, (long long)skipped_lines,
                  start ? (" (resumed after " + std::to_string(start) + ")").c_str() : "");
+    if (n_invalid > 0)
+        std::fprintf(stderr,
+                     "note: %lld item(s) have a non-finite coordinate: written with 'invalid' (why) instead of "
+                     "the numbers, and an empty mask (see segment_notes)\n",
+                     (long long)n_invalid);
+    if (n_off_image > 0)
+        std::fprintf(stderr,
+                     "note: %lld item box(es) have no pixel inside their image and got an empty mask: this is "
+                     "what wrong coordinates look like (840-space boxes read as original pixels, or the "
+                     "reverse): check the lines' 'coords' / 'items_coords'\n",
+                     (long long)n_off_image);
     if (n_failed > 0 && !o.skip_bad) {
         std::fprintf(stderr, "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
                              "(pass --skip-bad to accept that and exit 0)\n", (long long)n_failed);
@@ -794,6 +922,8 @@ void segment_register(CLI::App& app, int& exit_code) {
                 "Discard OUT.partial left by an unfinished run instead of resuming from it");
     c->add_flag("--cuda", o->cuda, "SAM: use ONNX Runtime's CUDA execution provider when it has one");
     c->add_flag("--quiet", o->quiet, "No progress lines");
+    c->add_flag("--allow-empty", o->allow_empty,
+                "Accept an empty dataset or predictions file (write an empty output; default: an error, exit 1)");
     c->callback([o, &exit_code] { exit_code = run_segment(*o); });
 }
 

@@ -1,5 +1,6 @@
 #include "io/dataset_io.h"
 
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "aff/image.h"
@@ -41,6 +42,14 @@ result<dataset> dataset_load(const std::string& dir, const load_options& opt) {
         }
     }
     const std::string path = path_join(dir, "samples.jsonl");
+    if (!file_exists(path)) {
+        error e = make_error(errc::io_error,
+                             "this folder has no samples.jsonl, so it is not a dataset folder: point --data at "
+                             "the folder that holds samples.jsonl, or make one with `affordance import` "
+                             "(or tools/hf_to_dataset.py for ReasonAff)");
+        e.file = dir;
+        return e;
+    }
     result<std::string> text = file_read(path);
     if (!text) return text.error();
     dataset ds;
@@ -78,6 +87,10 @@ result<dataset> dataset_load(const std::string& dir, const load_options& opt) {
     });
     if (failed) return failure;
     return ds;
+}
+
+void print_load_hint(const error& e) {
+    if (e.line > 0) std::fprintf(stderr, "fix the line, or pass --skip-bad to report bad lines and go on\n");
 }
 
 result<std::vector<rle>> dataset_gt_parts(const dataset& ds, const sample& s) {

@@ -28,8 +28,13 @@ struct dataset {
     load_report report;
 };
 
-// Reads DIR/samples.jsonl (and checks DIR/dataset.json's version when present).
+// Reads DIR/samples.jsonl (and checks DIR/dataset.json's version when present). A folder without
+// samples.jsonl is an io_error that says what would make one.
 result<dataset> dataset_load(const std::string& dir, const load_options& opt = {});
+
+// After a failed dataset_load / predictions_load: prints (stderr) what would help. For a bad line:
+// fix it or pass --skip-bad; for a missing file or folder nothing more (the error already says it).
+void print_load_hint(const error& e);
 
 // A sample's GT masks as RLE (PNG files, relative to the dataset folder, decoded and size-checked).
 result<std::vector<rle>> dataset_gt_parts(const dataset& ds, const sample& s);

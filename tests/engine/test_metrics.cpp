@@ -193,3 +193,24 @@ TEST(metrics_rule_names) {
 }
 
 AFF_TEST_MAIN()
+
+TEST(metrics_missing_with_empty_gt_is_iou_zero_under_every_rule) {
+    // Issue 11 bug 4: a sample with an empty GT and NO prediction comes in as (0, 0, missing). It is a
+    // missing prediction under every rule: IoU 0, counted, and not an empty-both sample. Before the fix
+    // `one` scored it 1 and `drop` dropped it while the summary said "missing 1 (IoU 0)".
+    // Samples: (50, 100) and the missing (0, 0): gIoU = (0.5 + 0) / 2 = 0.25 for all three rules.
+    const std::vector<aff::sample_overlap> s = {so(50, 100), so(0, 0, true)};
+    for (aff::empty_both_rule rule :
+         {aff::empty_both_rule::zero, aff::empty_both_rule::drop, aff::empty_both_rule::one}) {
+        aff::seg_metrics m = aff::seg_metrics_compute(s, rule);
+        CHECK_EQ(m.count, int64_t(2));
+        CHECK_EQ(m.missing, int64_t(1));
+        CHECK_EQ(m.empty_both, int64_t(0));
+        CHECK_NEAR(m.giou, 0.25, 1e-15);
+        CHECK_NEAR(m.ciou, 0.5, 1e-15);  // 50 / (100 + 0)
+        CHECK_EQ(m.p50, 0.0);            // 0.5 is not > 0.5, and the missing one is 0
+        CHECK_EQ(aff::sample_iou(so(0, 0, true), rule), 0.0);
+    }
+    // A present empty prediction on an empty GT still follows the rule.
+    CHECK_EQ(aff::sample_iou(so(0, 0, false), aff::empty_both_rule::one), 1.0);
+}

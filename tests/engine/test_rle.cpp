@@ -581,3 +581,169 @@ TEST(rle_bbox_quirk_run_crossing_column) {
 }
 
 AFF_TEST_MAIN()
+
+namespace {
+// The compressed string of 64-bit counts (the spec's rule, coco-rle.md), for counts beyond uint32.
+std::string spec_string_wide(const std::vector<int64_t>& cnts) {
+    std::string s;
+    for (size_t i = 0; i < cnts.size(); ++i) {
+        int64_t x = cnts[i];
+        if (i > 2) x -= cnts[i - 2];
+        bool more = true;
+        while (more) {
+            int64_t c = x & 0x1f;
+            x >>= 5;
+            more = (c & 0x10) ? x != -1 : x != 0;
+            if (more) c |= 0x20;
+            s.push_back(char(c + 48));
+        }
+    }
+    return s;
+}
+// Appends a run of `n` pixels of value `fg` to counts that alternate zeros/ones, splitting runs longer
+// than a 32-bit count with zero-length runs of the other value (hand construction for huge masks).
+void push_run(std::vector<uint32_t>& c, uint64_t n, bool fg) {
+    if (c.size() % 2 != (fg ? 1u : 0u)) c.push_back(0);
+    while (n > 0xFFFFFFFFull) {
+        c.push_back(0xFFFFFFFFu);
+        c.push_back(0);
+        n -= 0xFFFFFFFFull;
+    }
+    c.push_back(uint32_t(n));
+}
+}  // namespace
+
+TEST(rle_decode_window_matches_full_decode) {
+    // Random masks; windows inside, across the edges and wholly outside: every window pixel equals the
+    // full decode's pixel, or 0 outside the mask.
+    test_util::rng g(11);
+    for (int t = 0; t < 40; ++t) {
+        const int w = 1 + int(g.next() % 23), h = 1 + int(g.next() % 17);
+        aff::mask m(w, h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) m.span().set(x, y, g.next() % 3 == 0);
+        const aff::rle r = aff::rle_encode(m.view());
+        const int x0 = int(g.next() % uint64_t(w + 6)) - 3, y0 = int(g.next() % uint64_t(h + 6)) - 3;
+        const int ww = 1 + int(g.next() % 12), wh = 1 + int(g.next() % 12);
+        aff::mask win(ww, wh, 7);
+        aff::rle_decode_window(r, x0, y0, win.span());
+        for (int y = 0; y < wh; ++y)
+            for (int x = 0; x < ww; ++x) {
+                const int sx = x + x0, sy = y + y0;
+                const int want = (sx >= 0 && sy >= 0 && sx < w && sy < h) ? m.view().at(sx, sy) : 0;
+                REQUIRE(int(win.view().row(y)[x]) == want);
+            }
+    }
+}
+
+TEST(rle_point_padded_border_left_half) {
+    // 4 rows x 6 columns, columns 0..2 foreground. Image-edge rule: only columns 3..5 are background,
+    // distances per column 3, 2, 1: the peak is x = 0, first row -> (0, 0). Padded rule (outside is
+    // background): distance min(x+1, 3-x, y+1, 4-y) -> 2 at x = 1, rows 1 and 2; row-major -> (1, 1).
+    aff::mask m(6, 4);
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 3; ++x) m.span().set(x, y, 1);
+    const aff::rle r = aff::rle_encode(m.view());
+    auto pad = aff::rle_point(r);  // default: distance peak, padded border
+    REQUIRE(pad && pad->has_value());
+    CHECK_EQ((*pad)->x, 1.0);
+    CHECK_EQ((*pad)->y, 1.0);
+    auto edge = aff::rle_point(r, aff::point_method::distance_peak, aff::point_border::image_edge);
+    REQUIRE(edge && edge->has_value());
+    CHECK_EQ((*edge)->x, 0.0);
+    CHECK_EQ((*edge)->y, 0.0);
+    // centroid: mean x = 1, mean y = 1.5 -> rounded half up (1, 2), either border
+    auto c = aff::rle_point(r, aff::point_method::centroid);
+    REQUIRE(c && c->has_value());
+    CHECK_EQ((*c)->x, 1.0);
+    CHECK_EQ((*c)->y, 2.0);
+    // empty mask: no point, no error
+    auto e = aff::rle_point(aff::rle_empty(4, 6));
+    REQUIRE(e);
+    CHECK(!e->has_value());
+}
+
+TEST(rle_point_on_a_huge_mask_decodes_only_a_window) {
+    // 1e6 x 1e6 (1e12 pixels, never decodable) with a 3x3 square at columns 500000..500002, rows
+    // 10..12: the point is the square's centre (500001, 11), found from a 5x5 window.
+    const uint64_t H = 1000000, W = 1000000;
+    std::vector<uint32_t> c;
+    uint64_t pos = 0;
+    for (uint64_t x = 500000; x <= 500002; ++x) {
+        push_run(c, x * H + 10 - pos, false);
+        push_run(c, 3, true);
+        pos = x * H + 13;
+    }
+    push_run(c, H * W - pos, false);
+    aff::rle r;
+    r.height = int(H);
+    r.width = int(W);
+    r.counts = c;
+    REQUIRE(aff::rle_validate(r));
+    CHECK_EQ(aff::rle_area(r), uint64_t(9));
+    auto p = aff::rle_point(r);
+    REQUIRE(p && p->has_value());
+    CHECK_EQ((*p)->x, 500001.0);
+    CHECK_EQ((*p)->y, 11.0);
+    // the whole mask is refused before any allocation, naming the size
+    aff::status st = aff::rle_check_decodable(r.height, r.width, "the mask");
+    REQUIRE(!st);
+    CHECK(st.error().code == aff::errc::unsupported);
+    CHECK(st.error().message.find("[1000000, 1000000]") != std::string::npos);
+    CHECK(st.error().message.find("1000000000000 pixels") != std::string::npos);
+    CHECK(aff::rle_check_decodable(16384, 16384, "x"));
+    CHECK(!aff::rle_check_decodable(16384, 16385, "x"));
+    // a full-foreground huge mask: the window itself is too large -> an error, not an allocation
+    std::vector<uint32_t> full;
+    push_run(full, 0, false);
+    push_run(full, 60000ull * 60000ull, true);
+    aff::rle big;
+    big.height = big.width = 60000;
+    big.counts = full;
+    REQUIRE(aff::rle_validate(big));
+    auto q = aff::rle_point(big);
+    REQUIRE(!q);
+    CHECK(q.error().code == aff::errc::unsupported);
+}
+
+TEST(rle_counts_beyond_32_bits_are_refused) {
+    // A single run > 2^32 - 1 cannot be stored (pycocotools' counts are 32-bit): a clear error, never a
+    // silently truncated count. 70000 x 70000 = 4.9e9 pixels in one zero run.
+    auto r = aff::rle_from_counts({int64_t(70000) * 70000}, 70000, 70000);
+    REQUIRE(!r);
+    CHECK(r.error().message.find("4294967295") != std::string::npos);
+    // the same through the compressed string: one count of 4.9e9
+    auto s = aff::rle_from_string(spec_string_wide({int64_t(70000) * 70000}), 70000, 70000);
+    REQUIRE(!s);
+    CHECK(s.error().message.find("4294967295") != std::string::npos);
+}
+
+TEST(rle_merge_and_empty_keep_runs_beyond_32_bits) {
+    // A 1e6 x 1e6 mask with one foreground pixel at column 500000, row 10: its first zero run is
+    // 5e11 + 10 pixels, more than a 32-bit count. merge (of one part, of two) and rle_empty must split such
+    // runs with zero-length runs instead of truncating them: area, box and validity are kept.
+    const uint64_t H = 1000000, W = 1000000;
+    std::vector<uint32_t> c;
+    push_run(c, 500000 * H + 10, false);
+    push_run(c, 1, true);
+    push_run(c, H * W - (500000 * H + 11), false);
+    aff::rle r;
+    r.height = int(H);
+    r.width = int(W);
+    r.counts = c;
+    REQUIRE(aff::rle_validate(r));
+    for (const auto& parts : {std::vector<aff::rle>{r}, std::vector<aff::rle>{r, r}}) {
+        auto m = aff::rle_merge(parts);
+        REQUIRE(m);
+        CHECK(aff::rle_validate(*m));
+        CHECK_EQ(aff::rle_area(*m), uint64_t(1));
+        aff::box b;
+        REQUIRE(aff::rle_box(*m, b));
+        CHECK_EQ(b.x1, 500000.0);
+        CHECK_EQ(b.y1, 10.0);
+    }
+    aff::rle e = aff::rle_empty(int(H), int(W));
+    CHECK(aff::rle_validate(e));
+    CHECK_EQ(aff::rle_area(e), uint64_t(0));
+    CHECK_EQ(aff::rle_intersection_area(e, r), uint64_t(0));
+}

@@ -7,8 +7,10 @@
 //  - P@50 = fraction with IoU > 0.5 (strict); P@50:95 = mean over the ten thresholds of
 //    np.arange(0.5, 0.96, 0.05) of the fraction with IoU > t. The thresholds are reproduced to the
 //    bit: numpy fills start + i * (arange[1] - arange[0]), so the third one is 0.6000000000000001.
-//  - a sample missing from the predictions, or unparseable, counts as I = 0, U = |gt|.
-//  - a sample whose GT and prediction are both empty (U = 0) follows an explicit rule:
+//  - a sample missing from the predictions, or unparseable, counts as I = 0, U = |gt|, IoU 0 and is
+//    counted under every rule below, also when its GT is empty: a missing prediction is never an
+//    "empty prediction" (it is not dropped by `drop` and does not score 1 under `one`).
+//  - a sample whose GT and (present) prediction are both empty (U = 0) follows an explicit rule:
 //      zero (default): IoU 0, counted;  drop: excluded, as evaluation_aff_r1.py silently does;
 //      one: IoU 1, counted, as the AGD20K zero-shot script does.
 //    It adds nothing to cIoU's sums in any rule.
@@ -36,7 +38,7 @@ struct sample_overlap {
 struct seg_metrics {
     int64_t count = 0;       // samples that count (after the empty-both rule)
     int64_t missing = 0;     // samples with no (usable) prediction, counted as IoU 0
-    int64_t empty_both = 0;  // samples whose GT and prediction were both empty
+    int64_t empty_both = 0;  // samples whose GT and present prediction were both empty (missing excluded)
     empty_both_rule rule = empty_both_rule::zero;
     double giou = 0, ciou = 0, p50 = 0, p50_95 = 0;  // fractions in 0..1
     uint64_t sum_intersection = 0, sum_union = 0;

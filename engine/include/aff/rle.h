@@ -12,9 +12,15 @@
 //   std::string s = aff::rle_to_string(r);             // "52203" for a 4x4 centre square
 //   auto back = aff::rle_from_string(s, 4, 4);          // validates the counts sum
 //   double iou = aff::rle_iou(r, back.value());
+//
+// Sizes: a valid RLE may describe a mask far larger than memory (1e6 x 1e6 is a few hundred bytes of
+// counts). Everything here except decoding works on the counts; callers that decode check the size
+// against rle_decode_max_pixels first (rle_check_decodable), and rle_point decodes only a window
+// around the foreground.
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -42,6 +48,33 @@ status rle_decode(const rle& r, mask_span out);
 void rle_decode_colmajor(const rle& r, uint8_t* out);
 // Convenience: decode into a new owning mask.
 mask rle_to_mask(const rle& r);
+
+// The most pixels a command decodes at once: 2^28 (16384 x 16384), 256 MiB as a mask and about 2 GiB
+// more for a distance transform. Larger masks are refused with a clear error, never a crash.
+inline constexpr int64_t rle_decode_max_pixels = int64_t(1) << 28;
+// ok when a height x width mask can be decoded (height * width <= max_pixels); otherwise an
+// `unsupported` error that names the size and the limit (`what` says what was to be decoded).
+status rle_check_decodable(int64_t height, int64_t width, const std::string& what,
+                           int64_t max_pixels = rle_decode_max_pixels);
+// Decodes the window [x0, x0 + out.width) x [y0, y0 + out.height) of `r` into `out` (row-major, 0/1),
+// without decoding the rest; window pixels outside the RLE's extent (negative x0, ...) are 0.
+// Cost: O(runs + window area).
+void rle_decode_window(const rle& r, int x0, int y0, mask_span out);
+
+// How the distance-transform peak treats the image edge.
+enum class point_border {
+    background,  // default: pixels outside the image count as background (a padded border), so a
+                 // mask touching the edge gets its point away from the edge
+    image_edge,  // only background pixels inside the image count (mask_point's rule): a left-half
+                 // mask gets its point on the edge, x = 0
+};
+// The representative point of an RLE mask (mask_point's methods and tie rule), computed on the
+// mask's tight box grown by one pixel: that ring is background (or outside the image), so the result
+// equals the point of the whole mask under `border`. nullopt when the mask is empty; an `unsupported`
+// error when that window exceeds max_pixels.
+result<std::optional<point>> rle_point(const rle& r, point_method method = point_method::distance_peak,
+                                       point_border border = point_border::background,
+                                       int64_t max_pixels = rle_decode_max_pixels);
 
 // The compressed counts string (pycocotools rleToString).
 std::string rle_to_string(const rle& r);
