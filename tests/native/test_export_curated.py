@@ -73,8 +73,11 @@ def mask_of(obj):
 
 def peak(m):
     """The foreground pixel farthest from the background (squared Euclidean distance to the nearest
-    background pixel inside the image), ties to the first in row-major order: brute force."""
-    bg = np.argwhere(~m)
+    background pixel, the pixels outside the image counting as background: derive's default rule), ties to
+    the first in row-major order: brute force."""
+    pad = np.zeros((m.shape[0] + 2, m.shape[1] + 2), bool)
+    pad[1:-1, 1:-1] = m
+    bg = np.argwhere(~pad) - 1
     best, at = -1, None
     for y, x in np.argwhere(m):  # row-major order
         d = int(((bg - [y, x]) ** 2).sum(axis=1).min()) if len(bg) else 1 << 60

@@ -433,10 +433,13 @@ def masks_import_jsonl_copy_images_and_several_masks():
 # ---------------------------------------------------------------------------------------------------
 # EasyR1 / ReasonAff rows.
 def dt_peak(m):
-    """Brute-force distance-transform peak: the foreground pixel farthest from any background pixel
-    inside the image (first in row-major order on ties). ref: affordance-r1.md section 3."""
+    """Brute-force distance-transform peak: the foreground pixel farthest from any background pixel, the
+    pixels outside the image counting as background (derive's default rule, `--point-border background`),
+    first in row-major order on ties. ref: affordance-r1.md section 3."""
     h, w = m.shape
-    bg = np.argwhere(~m)
+    pad = np.zeros((h + 2, w + 2), bool)
+    pad[1:-1, 1:-1] = m
+    bg = np.argwhere(~pad) - 1
     best, arg = -1.0, None
     for y in range(h):
         for x in range(w):

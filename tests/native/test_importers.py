@@ -376,9 +376,9 @@ def umd_paper_sampling():
 
 
 # ---------------------------------------------------------------------------------------------- derive
-def edt_peak(m):
+def edt_peak_image_edge(m):
     """Distance-transform peak by brute force: squared distance of every foreground pixel to every
-    background pixel of the image, first maximum in row-major order."""
+    background pixel of the image, first maximum in row-major order (`--point-border image-edge`)."""
     fy, fx = np.nonzero(m)  # row-major order
     by, bx = np.nonzero(~m)
     if len(by) == 0:
@@ -386,6 +386,15 @@ def edt_peak(m):
     d = ((fy[:, None] - by[None, :]) ** 2 + (fx[:, None] - bx[None, :]) ** 2).min(axis=1)
     k = int(np.argmax(d))
     return int(fx[k]), int(fy[k])
+
+
+def edt_peak(m):
+    """The default rule (`--point-border background`): pixels outside the image are background, i.e. the
+    brute force above on the mask with a one-pixel ring of background around it."""
+    pad = np.zeros((m.shape[0] + 2, m.shape[1] + 2), bool)
+    pad[1:-1, 1:-1] = m
+    x, y = edt_peak_image_edge(pad)
+    return x - 1, y - 1
 
 
 def centroid(m):
@@ -464,6 +473,9 @@ def derive_peak_to_out_folder():
     assert "empty GT 1" in p.stderr, p.stderr
     assert os.path.isfile(os.path.join(out, "masks", "d06_0.png"))  # PNG masks travel along
     run("validate", "--data", out, check=0)
+    out2 = os.path.join(tmp, "derive_out_edge")
+    run("derive", "--data", DER, "--out", out2, "--point-border", "image-edge", "--quiet", check=0)
+    check_derived(out2, DER_GT, edt_peak_image_edge)
 
 
 @case
