@@ -575,3 +575,26 @@ TEST(image_corrupt_bytes) {
 }
 
 AFF_TEST_MAIN()
+
+TEST(dataset_rle_json_error_wording) {
+    // Issue 11: a size of [2e9, 2e9] is "too large", not "not non-negative integers"; a count of 2^64 - 1
+    // is shown as itself, not as -1; a parse error quotes at most 40 characters of a long token.
+    auto big = aff::rle_parse_json(R"({"size": [2e9, 2e9], "counts": "0"})");
+    REQUIRE(!big);
+    CHECK(big.error().message.find("too large") != std::string::npos);
+    CHECK(big.error().message.find("non-negative") == std::string::npos);
+    auto neg = aff::rle_parse_json(R"({"size": [-2, 2], "counts": "0"})");
+    REQUIRE(!neg);
+    CHECK(neg.error().message.find("non-negative integers") != std::string::npos);
+    auto u64 = aff::rle_parse_json(R"({"size": [2, 2], "counts": [18446744073709551615]})");
+    REQUIRE(!u64);
+    CHECK(u64.error().message.find("18446744073709551615") != std::string::npos);
+    CHECK(u64.error().message.find("-1") == std::string::npos);
+    const std::string counts(250, '5');
+    auto cut = aff::rle_parse_json(R"({"size": [2, 2], "counts": ")" + counts);
+    REQUIRE(!cut);
+    CHECK(cut.error().code == aff::errc::parse_error);
+    CHECK(cut.error().message.find(std::string(41, '5')) == std::string::npos);
+    CHECK(cut.error().message.find("...") != std::string::npos);
+    CHECK(cut.error().message.size() < 200);
+}
