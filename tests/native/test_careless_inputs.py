@@ -302,8 +302,12 @@ def bug6_box_with_no_pixel_inside_the_image_gets_no_mask():
 
 @case
 def bug9_gt_filter_iou_is_the_exact_double():
-    d = os.path.join(tmp, "b9")
-    shutil.copytree(DS, d)
+    # the GT is the red rectangle plus a dark column beside it (and a dark row), so no segmenter
+    # reproduces it exactly and the IoU has many digits (about 800 / 861)
+    gt = GT.copy()
+    gt[10:31, 70:111] = True
+    d = dataset("b9", [{**BASE, "id": "a", "gt": {"masks": [ref.rle_obj(gt)]}},
+                       {**BASE, "id": "b", "gt": {"masks": [ref.rle_obj(gt)]}}], IMG)
     p = run("derive", "--data", d, "--filter-segmenter", "grabcut", "--min-iou", "0.5", "--quiet", "--threads", "1",
             check=0)
     rows = read_jsonl(os.path.join(d, "samples.jsonl"))
@@ -314,9 +318,10 @@ def bug9_gt_filter_iou_is_the_exact_double():
     seg = {r["id"]: r for r in read_jsonl(out)}
     for r in rows:
         m = ref.obj_to_mask(seg[r["id"]]["masks"][0]) != 0
-        want = (m & GT).sum() / (m | GT).sum()  # numpy: I / U as a correctly rounded double
+        want = (m & gt).sum() / (m | gt).sum()  # numpy: I / U as a correctly rounded double
         got = r["gt_filter"]["iou"]
         assert got == float(want), (r["id"], got, float(want))
+        assert round(want, 6) != want, "the case must need more than 6 decimals"
         assert got >= r["gt_filter"]["min_iou"], r["gt_filter"]
     # the text is the shortest round-trip form of that double (Python's repr is)
     line = open(os.path.join(d, "samples.jsonl")).readline()
