@@ -96,6 +96,7 @@ def segment_writes_what_every_reader_reads():
     for name, pred in INPUTS.items():
         out = os.path.join(tmp, f"seg_{name}.jsonl")
         run("segment", "--data", DS, "--pred", pred, "--segmenter", "grabcut", "--out", out, "--quiet")
+        SEG[name] = out  # the readers below take it even when a check here fails
         rows = read_jsonl(out)
         assert [r["id"] for r in rows] == [json.loads(l)["id"] for l in open(pred)], name
         for r in rows:
@@ -103,7 +104,6 @@ def segment_writes_what_every_reader_reads():
             w, h = SIZE[r["id"]]
             for m in r["masks"] + r["item_masks"]:
                 assert m["size"] == [h, w], (name, r["id"], m["size"])
-        SEG[name] = out
     # the adversarial lines: no mask at all from the broken items
     rows = {r["id"]: r for r in read_jsonl(SEG["adversarial"])}
     for k in [0, 1, 3, 4, 5, 7, 8, 9]:
