@@ -205,6 +205,13 @@ result<judge_summary> judge_run(const judge_options& o) {
                      judge_geometric_key);
         for (size_t i : todo) {
             const judge_item& it = items[i];
+            if (status big = rle_check_decodable(it.mask.height, it.mask.width,
+                                                 "the mask of sample '" + ds->samples[it.sample].id + "'");
+                !big) {
+                error e = big.error();
+                e.file = o.pred;
+                return e;
+            }
             mask m = rle_to_mask(it.mask);
             geometric_judge_input in;
             in.mask = m.view();
@@ -241,6 +248,10 @@ result<judge_summary> judge_run(const judge_options& o) {
             image_decode_rgb(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(), 400'000'000);
         if (!im) {
             r.error = "sample '" + s.id + "': " + path + ": " + error_string(im.error());
+            return r;
+        }
+        if (status big = rle_check_decodable(it.mask.height, it.mask.width, "the mask"); !big) {
+            r.error = "sample '" + s.id + "': " + error_string(big.error());
             return r;
         }
         mask m = rle_to_mask(it.mask);

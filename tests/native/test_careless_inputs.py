@@ -208,6 +208,20 @@ def bug2_derive_names_the_sample_and_the_size():
 
 
 @case
+def bug2_judge_refuses_a_huge_mask_naming_the_sample():
+    # the geometric judge decodes the mask: before, std::bad_alloc aborted it (exit 134)
+    d = dataset("huge_judge", [{"id": "huge", "image": "images/none.png", "width": BIG, "height": BIG,
+                                "gt": {"masks": [HUGE_SMALL_FG]}}])
+    pred = write_jsonl(os.path.join(tmp, "huge_pred.jsonl"), [
+        {"id": "huge", "masks": [HUGE_SMALL_FG], "items": [{"bbox_2d": [500000, 10, 500002, 12], "point_2d": [500001, 11]}]}])
+    p = run("judge", "--data", d, "--pred", pred, "--out", os.path.join(tmp, "huge_judge.jsonl"), check=1)
+    assert "sample 'huge'" in p.stderr and "[1000000, 1000000]" in p.stderr, p.stderr
+    # eval never decodes: it scores the huge sample from the runs (IoU 1)
+    j = json.loads(run("eval", "--data", d, "--pred", pred, "--json", "-", check=0).stdout)
+    assert j["gIoU"] == 1.0 and j["sum_intersection"] == 9, j
+
+
+@case
 def bug2_uncaught_exceptions_become_an_error_line_and_exit_1():
     # the hidden debug command throws on purpose: the top-level handler must report it
     for what, words in [("bad_alloc", "ran out of memory"), ("runtime", "a deliberate test exception"),
