@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
+#include <exception>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -245,15 +246,24 @@ int run_validate(const validate_options& o) {
     const unsigned threads =
         o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
     std::atomic<size_t> next{0};
+    std::exception_ptr first;  // an exception in a worker is rethrown after the join (main's handler reports it)
+    std::mutex first_mu;
     auto worker = [&] {
-        for (size_t i; (i = next.fetch_add(1)) < samples.size();)
-            per[i] = check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
+        try {
+            for (size_t i; (i = next.fetch_add(1)) < samples.size();)
+                per[i] = check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
+        } catch (...) {
+            std::lock_guard<std::mutex> lk(first_mu);
+            if (!first) first = std::current_exception();
+            next = samples.size();
+        }
     };
     std::vector<std::thread> pool;
     for (unsigned k = 1; k < std::min<size_t>(threads, std::max<size_t>(1, samples.size() / 8)); ++k)
         pool.emplace_back(worker);
     worker();
     for (auto& t : pool) t.join();
+    if (first) std::rethrow_exception(first);
     for (auto& v : per) problems.insert(problems.end(), v.begin(), v.end());
 
     // Summary (on stderr when the JSON goes to stdout).
