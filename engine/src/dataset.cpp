@@ -37,12 +37,14 @@ result<rle> rle_from_json(const json& v, const std::string& path) {
     AFF_TRY(number_array(*sz, 2, join_path(path, "size"), hw));
     for (double d : hw)
         if (!(d >= 0) || d != std::floor(d))
-            return make_error(errc::wrong_type, "size must be two non-negative integers [H, W], found " + sz->dump(),
+            return make_error(errc::wrong_type,
+                              "size must be two non-negative integers [H, W], found " + sz->dump(),
                               join_path(path, "size"));
     if (hw[0] > double(1 << 30) || hw[1] > double(1 << 30))
-        return make_error(errc::invalid_rle,
-                          "size " + sz->dump() + " is too large: each of H and W must be at most 1073741824 (2^30)",
-                          join_path(path, "size"));
+        return make_error(
+            errc::invalid_rle,
+            "size " + sz->dump() + " is too large: each of H and W must be at most 1073741824 (2^30)",
+            join_path(path, "size"));
     const int h = int(hw[0]), w = int(hw[1]);
     auto c = v.find("counts");
     if (c == v.end()) return make_error(errc::missing_field, "COCO RLE without 'counts'", join_path(path, "counts"));
@@ -62,9 +64,11 @@ result<rle> rle_from_json(const json& v, const std::string& path) {
             if (!e.is_number_integer())
                 return make_error(errc::wrong_type, std::string("uncompressed counts must be integers, found ") + type_name(e),
                                   index_path(join_path(path, "counts"), i));
-            if (e.is_number_unsigned() && e.get<uint64_t>() > uint64_t(INT64_MAX))  // shown as itself, never as -1
-                return make_error(errc::invalid_rle, "count " + e.dump() + " at index " + std::to_string(i) +
-                                                         " is larger than a COCO RLE run can be (4294967295)",
+            if (e.is_number_unsigned() &&
+                e.get<uint64_t>() > uint64_t(INT64_MAX))  // shown as itself, never as -1
+                return make_error(errc::invalid_rle,
+                                  "count " + e.dump() + " at index " + std::to_string(i) +
+                                      " is larger than a COCO RLE run can be (4294967295)",
                                   index_path(join_path(path, "counts"), i));
             counts.push_back(e.get<int64_t>());
         }

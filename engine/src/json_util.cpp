@@ -32,7 +32,8 @@ struct error_probe {
         if (auto at = message.find(tag); at != std::string::npos) {
             const size_t from = at + tag.size();
             const size_t close = message.rfind('\'');
-            const size_t len = close != std::string::npos && close >= from ? close - from : message.size() - from;
+            const size_t len =
+                close != std::string::npos && close >= from ? close - from : message.size() - from;
             if (len > 40) message = message.substr(0, from + 40) + "...'" + message.substr(from + len + 1);
         }
         if (!last_token.empty() && last_token.size() < 40) message += " (near '" + last_token + "')";

@@ -212,11 +212,12 @@ status rle_check_decodable(int64_t height, int64_t width, const std::string& wha
     const double px = double(height) * double(width);
     char count[32];
     std::snprintf(count, sizeof count, px < 1e15 ? "%.0f" : "%.3g", px);
-    return make_error(errc::unsupported,
-                      what + " is [H, W] = [" + std::to_string(height) + ", " + std::to_string(width) + "], " +
-                          count + " pixels, more than the " + std::to_string(max_pixels) +
-                          " (16384 x 16384) this tool decodes at once: check that size, or crop the mask first",
-                      "size");
+    return make_error(
+        errc::unsupported,
+        what + " is [H, W] = [" + std::to_string(height) + ", " + std::to_string(width) + "], " + count +
+            " pixels, more than the " + std::to_string(max_pixels) +
+            " (16384 x 16384) this tool decodes at once: check that size, or crop the mask first",
+        "size");
 }
 
 void rle_decode_window(const rle& r, int x0, int y0, mask_span out) {
@@ -336,9 +337,10 @@ status rle_from_string_into(std::string_view str, int height, int width, rle& ou
         if (x < 0 || x > n)
             return fail("count " + std::to_string(x) + " (run " + std::to_string(m) + ") is outside 0.." + std::to_string(n));
         if (x > int64_t(UINT32_MAX))  // ref: cocoapi maskApi.c stores counts as 32-bit uint
-            return fail("count " + std::to_string(x) + " (run " + std::to_string(m) +
-                        ") is larger than a COCO RLE run can be (4294967295): split it into runs of at most that, "
-                        "separated by zero-length runs");
+            return fail(
+                "count " + std::to_string(x) + " (run " + std::to_string(m) +
+                ") is larger than a COCO RLE run can be (4294967295): split it into runs of at most that, "
+                "separated by zero-length runs");
         sum += x;
         if (sum > n)
             return fail("counts sum past H*W = " + std::to_string(n) + " at run " + std::to_string(m) +
@@ -373,15 +375,16 @@ result<rle> rle_from_counts(const std::vector<int64_t>& counts, int height, int 
                                                      std::to_string(i) + " is outside 0.." + std::to_string(n),
                               "counts[" + std::to_string(i) + "]");
         if (counts[i] > int64_t(UINT32_MAX))  // ref: cocoapi maskApi.c stores counts as 32-bit uint
-            return make_error(errc::invalid_rle, "count " + std::to_string(counts[i]) + " at index " +
-                                                     std::to_string(i) +
-                                                     " is larger than a COCO RLE run can be (4294967295): split "
-                                                     "it into runs of at most that, separated by zero-length runs",
+            return make_error(errc::invalid_rle,
+                              "count " + std::to_string(counts[i]) + " at index " + std::to_string(i) +
+                                  " is larger than a COCO RLE run can be (4294967295): split "
+                                  "it into runs of at most that, separated by zero-length runs",
                               "counts[" + std::to_string(i) + "]");
         sum += counts[i];
         if (sum > n)
-            return make_error(errc::invalid_rle, "counts sum past H*W = " + std::to_string(n) + " at index " +
-                                                     std::to_string(i) + "; is size [H, W] right?",
+            return make_error(errc::invalid_rle,
+                              "counts sum past H*W = " + std::to_string(n) + " at index " +
+                                  std::to_string(i) + "; is size [H, W] right?",
                               "counts[" + std::to_string(i) + "]");
         r.counts.push_back(uint32_t(counts[i]));
     }

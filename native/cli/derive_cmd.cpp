@@ -228,10 +228,11 @@ int run_derive(const derive_options& o) {
                 }
             }
             d.empty = d.boxes.empty();
-            status decodable = spec && !d.empty
-                                   ? rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (the filter "
-                                                                            "decodes the segmenter's mask)")
-                                   : ok();
+            status decodable = spec && !d.empty ? rle_check_decodable(s.height, s.width,
+                                                                      "sample '" + s.id +
+                                                                          "' (the filter "
+                                                                          "decodes the segmenter's mask)")
+                                                : ok();
             if (spec && d.empty) {
                 d.filtered = true;
                 d.keep = false;
@@ -355,8 +356,8 @@ int run_derive(const derive_options& o) {
         if (!d.keep) {
             ++dropped;
             if (drop_examples.size() < 5)
-                drop_examples.push_back("'" + s.id + "' (" + (d.note.empty() ? "IoU " + ojson(d.iou).dump() : d.note) +
-                                        ")");
+                drop_examples.push_back("'" + s.id + "' (" +
+                                        (d.note.empty() ? "IoU " + ojson(d.iou).dump() : d.note) + ")");
             dropped_lines += sample_to_json(s) + "\n";
             continue;
         }
@@ -421,7 +422,7 @@ int run_derive(const derive_options& o) {
     std::fprintf(
         stderr, "  samples %zu: boxes/points derived %lld (%s, %s), empty GT %lld, failed %lld, %.2f s\n", n,
         (long long)derived_n,
-        method == point_method::centroid             ? "centroid"
+        method == point_method::centroid     ? "centroid"
         : border == point_border::background ? "distance-transform peak, outside the image is background"
                                              : "distance-transform peak, image edge not background",
         o.per_mask ? "one per GT mask" : "one for the GT union", (long long)empty, (long long)failed, secs);
@@ -454,9 +455,10 @@ void derive_register(CLI::App& app, int& exit_code) {
                                      "GT boxes and points from GT masks (Seg-Zero recipe), in original "
                                      "pixels and the 840 space; optional segmenter filter");
     c->add_option("--data", o->data, "Dataset folder (samples.jsonl)")->required();
-    c->add_option("--point", o->point,
-                  "Point rule: peak (default: the pixel farthest from the background, the centre of the largest "
-                  "inscribed circle; always inside the mask) or centroid (may lie outside the mask)");
+    c->add_option(
+        "--point", o->point,
+        "Point rule: peak (default: the pixel farthest from the background, the centre of the largest "
+        "inscribed circle; always inside the mask) or centroid (may lie outside the mask)");
     c->add_option("--point-border", o->border,
                   "How the peak treats the image edge: background (default: pixels outside the image count "
                   "as background, so a mask touching the edge gets its point away from the edge) or "

@@ -103,9 +103,11 @@ int run_eval(const eval_options& o) {
     if (ds->samples.empty() || ps->preds.empty()) {
         const bool no_samples = ds->samples.empty();
         std::fprintf(stderr, "%s: %s\n", o.allow_empty ? "warning" : "error",
-                     no_samples ? ("the dataset " + o.data + " has no samples: there is nothing to score").c_str()
-                                : ("the predictions file " + o.pred + " has no predictions: every sample would " +
-                                   "count as missing (IoU 0)").c_str());
+                     no_samples
+                         ? ("the dataset " + o.data + " has no samples: there is nothing to score").c_str()
+                         : ("the predictions file " + o.pred + " has no predictions: every sample would " +
+                            "count as missing (IoU 0)")
+                               .c_str());
         if (!o.allow_empty) {
             std::fprintf(stderr, "check --data and --pred (pass --allow-empty to score it anyway)\n");
             return 1;
@@ -151,7 +153,8 @@ int run_eval(const eval_options& o) {
         r.gt_area = ev->gt_area;
         r.pred_area = ev->pred_area;
         if (heat) {
-            if (status st = rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (heat maps decode it)");
+            if (status st =
+                    rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (heat maps decode it)");
                 !st) {
                 r.has_error = true;
                 r.err = st.error();
@@ -249,8 +252,9 @@ int run_eval(const eval_options& o) {
     std::fprintf(table,
                  "  samples %zu, counted %lld, missing %lld (IoU 0 under every rule), empty GT and empty "
                  "prediction %lld (rule: %s%s)\n",
-                 n, (long long)m.count, (long long)m.missing, (long long)m.empty_both, empty_both_name(m.rule),
-                 m.empty_both == 0                       ? ""
+                 n, (long long)m.count, (long long)m.missing, (long long)m.empty_both,
+                 empty_both_name(m.rule),
+                 m.empty_both == 0                 ? ""
                  : m.rule == empty_both_rule::drop ? ", not counted"
                  : m.rule == empty_both_rule::one  ? ", IoU 1"
                                                    : ", IoU 0");

@@ -12,8 +12,8 @@
 // was not, by reason). The work is aff::native::export_dataset (io/export.h), which the review server
 // calls in-process; the command prints its report.
 #include <algorithm>
-#include <cmath>
 #include <cctype>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <memory>

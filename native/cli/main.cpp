@@ -75,12 +75,15 @@ int main(int argc, char** argv) {
                      command_of(app).c_str());
         return 1;
     } catch (const std::exception& e) {
-        std::fprintf(stderr, "error: %s stopped on an internal error: %s (please report it with the command line)\n",
+        std::fprintf(stderr,
+                     "error: %s stopped on an internal error: %s (please report it with the command line)\n",
                      command_of(app).c_str(), e.what());
         return 1;
     } catch (...) {
-        std::fprintf(stderr, "error: %s stopped on an unknown internal error (please report it with the command line)\n",
-                     command_of(app).c_str());
+        std::fprintf(
+            stderr,
+            "error: %s stopped on an unknown internal error (please report it with the command line)\n",
+            command_of(app).c_str());
         return 1;
     }
     return exit_code;

@@ -1,8 +1,8 @@
 // `affordance mask to-rle | to-png | info`: getting masks in and out of COCO RLE.
 #include <cstdio>
 #include <memory>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "aff/dataset.h"
 #include "aff/image.h"
@@ -93,10 +93,9 @@ void mask_register(CLI::App& app, int& exit_code) {
             exit_code = 1;
             return;
         }
-        if (status st = rle_check_decodable(r->height, r->width,
-                                            "the RLE of " + (rle_arg->empty() || (*rle_arg)[0] != '{'
-                                                                 ? *rle_arg
-                                                                 : std::string("--rle")));
+        if (status st = rle_check_decodable(
+                r->height, r->width,
+                "the RLE of " + (rle_arg->empty() || (*rle_arg)[0] != '{' ? *rle_arg : std::string("--rle")));
             !st) {
             print_error(st.error());
             exit_code = 1;
@@ -163,8 +162,9 @@ void mask_register(CLI::App& app, int& exit_code) {
             result<std::optional<point>> c = p ? rle_point(r, point_method::centroid, border) : p;
             if (!p || !c) {
                 error e = (!p ? p : c).error();
-                e.file = info_png->empty() ? (info_rle->empty() || (*info_rle)[0] != '{' ? *info_rle : "--rle")
-                                           : *info_png;
+                e.file = info_png->empty()
+                             ? (info_rle->empty() || (*info_rle)[0] != '{' ? *info_rle : "--rle")
+                             : *info_png;
                 e.message = "cannot compute the point: " + e.message;
                 print_error(e);
                 exit_code = 1;

@@ -46,7 +46,8 @@ using ojson = nlohmann::ordered_json;
 struct segment_options {
     std::string data, pred, spec, cache, out;
     int threads = 0;
-    bool skip_bad = false, gt_prompts = false, restart = false, quiet = false, cuda = false, allow_empty = false;
+    bool skip_bad = false, gt_prompts = false, restart = false, quiet = false, cuda = false,
+         allow_empty = false;
 };
 
 void print_error(const error& e) {
@@ -102,7 +103,9 @@ answer_item item_from_prediction(const prediction_item& it) {
 }
 
 // The text of a coordinate that JSON cannot hold as a number ("inf", "-inf", "nan").
-std::string nonfinite_text(double v) { return std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf"; }
+std::string nonfinite_text(double v) {
+    return std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf";
+}
 
 // The item as written to OUT: mapped to original pixels (not clipped; `clipped` tells). A box or point
 // with a non-finite coordinate (a huge or infinite number in the answer, or one the 840 -> original
@@ -128,7 +131,8 @@ ojson item_json(const answer_item& a, coord_space space, extent img, std::string
         if (finite_all({b.x1, b.y1, b.x2, b.y2}))
             o["bbox_2d"] = {json_number(b.x1), json_number(b.y1), json_number(b.x2), json_number(b.y2)};
         else
-            bad.push_back("bbox_2d " + as_text({b.x1, b.y1, b.x2, b.y2}) + " has a non-finite coordinate" + mapped);
+            bad.push_back("bbox_2d " + as_text({b.x1, b.y1, b.x2, b.y2}) + " has a non-finite coordinate" +
+                          mapped);
     }
     if (a.point_ok) {
         point p = space == coord_space::model840 ? point_model_to_original(a.point, img) : a.point;
@@ -240,8 +244,9 @@ line_result segment_line(const run_context& ctx, worker_state& ws, const work_li
             items.push_back(std::move(a));
         }
         if (items.empty())
-            notes.push_back("the sample has no GT boxes or points (run `affordance derive` first): empty "
-                            "prediction");
+            notes.push_back(
+                "the sample has no GT boxes or points (run `affordance derive` first): empty "
+                "prediction");
     } else if (w.has_items_key) {
         const ojson& in_items = w.line["items"];
         for (size_t k = 0; k < w.pred.items.size(); ++k) {
@@ -308,12 +313,13 @@ line_result segment_line(const run_context& ctx, worker_state& ws, const work_li
                 item_masks.push_back(rle_json(rle_empty(img.height, img.width)));
                 scores.push_back({{"candidates", ojson::array()}, {"chosen", -1}});
                 clipped.push_back(false);
-                notes.push_back("item " + std::to_string(i) + ": the box " + items_out.back()["bbox_2d"].dump() +
-                                " has no pixel inside the " + std::to_string(img.width) + "x" +
-                                std::to_string(img.height) +
-                                " image: not segmented (empty mask). This is what wrong coordinates look like: "
-                                "840-space boxes read as original pixels or the reverse; check the line's "
-                                "'coords' (or 'items_coords')");
+                notes.push_back(
+                    "item " + std::to_string(i) + ": the box " + items_out.back()["bbox_2d"].dump() +
+                    " has no pixel inside the " + std::to_string(img.width) + "x" +
+                    std::to_string(img.height) +
+                    " image: not segmented (empty mask). This is what wrong coordinates look like: "
+                    "840-space boxes read as original pixels or the reverse; check the line's "
+                    "'coords' (or 'items_coords')");
                 continue;
             }
         }
@@ -669,10 +675,11 @@ int run_segment(const segment_options& o) {
             any = any || !s.gt_boxes.empty() || !s.gt_points.empty();
         }
         if (!any) {
-            std::fprintf(stderr,
-                         "error: --gt-prompts: no GT boxes or points in %s: run `affordance derive --data %s` "
-                         "first (it derives them from the GT masks)\n",
-                         o.data.c_str(), o.data.c_str());
+            std::fprintf(
+                stderr,
+                "error: --gt-prompts: no GT boxes or points in %s: run `affordance derive --data %s` "
+                "first (it derives them from the GT masks)\n",
+                o.data.c_str(), o.data.c_str());
             return 1;
         }
     }
@@ -864,27 +871,30 @@ int run_segment(const segment_options& o) {
         return 1;
     }
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::fprintf(stderr,
-                 "affordance segment: %zu lines -> %s (segmenter %s, prompts %s, %u worker%s) in %.2f s\n"
-                 "  items %lld, segmented %lld, clipped %lld, invalid (non-finite) %lld, box outside the image "
-                 "%lld, backend fallbacks %lld; no parseable answer %lld; failed samples %lld; "
-                 "skipped input lines %lld%s\n",
-                 total, o.out.c_str(), ctx.seg_name.c_str(), ctx.prompts, unsigned(workers.size()),
-                 workers.size() == 1 ? "" : "s", secs, (long long)n_items, (long long)n_segmented,
-                 (long long)n_clipped, (long long)n_invalid, (long long)n_off_image, (long long)n_fallbacks,
-                 (long long)n_no_answer, (long long)n_failed, (long long)skipped_lines,
-                 start ? (" (resumed after " + std::to_string(start) + ")").c_str() : "");
+    std::fprintf(
+        stderr,
+        "affordance segment: %zu lines -> %s (segmenter %s, prompts %s, %u worker%s) in %.2f s\n"
+        "  items %lld, segmented %lld, clipped %lld, invalid (non-finite) %lld, box outside the image "
+        "%lld, backend fallbacks %lld; no parseable answer %lld; failed samples %lld; "
+        "skipped input lines %lld%s\n",
+        total, o.out.c_str(), ctx.seg_name.c_str(), ctx.prompts, unsigned(workers.size()),
+        workers.size() == 1 ? "" : "s", secs, (long long)n_items, (long long)n_segmented,
+        (long long)n_clipped, (long long)n_invalid, (long long)n_off_image, (long long)n_fallbacks,
+        (long long)n_no_answer, (long long)n_failed, (long long)skipped_lines,
+        start ? (" (resumed after " + std::to_string(start) + ")").c_str() : "");
     if (n_invalid > 0)
-        std::fprintf(stderr,
-                     "note: %lld item(s) have a non-finite coordinate: written with 'invalid' (why) instead of "
-                     "the numbers, and an empty mask (see segment_notes)\n",
-                     (long long)n_invalid);
+        std::fprintf(
+            stderr,
+            "note: %lld item(s) have a non-finite coordinate: written with 'invalid' (why) instead of "
+            "the numbers, and an empty mask (see segment_notes)\n",
+            (long long)n_invalid);
     if (n_off_image > 0)
-        std::fprintf(stderr,
-                     "note: %lld item box(es) have no pixel inside their image and got an empty mask: this is "
-                     "what wrong coordinates look like (840-space boxes read as original pixels, or the "
-                     "reverse): check the lines' 'coords' / 'items_coords'\n",
-                     (long long)n_off_image);
+        std::fprintf(
+            stderr,
+            "note: %lld item box(es) have no pixel inside their image and got an empty mask: this is "
+            "what wrong coordinates look like (840-space boxes read as original pixels, or the "
+            "reverse): check the lines' 'coords' / 'items_coords'\n",
+            (long long)n_off_image);
     if (n_failed > 0 && !o.skip_bad) {
         std::fprintf(stderr, "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
                              "(pass --skip-bad to accept that and exit 0)\n", (long long)n_failed);
@@ -922,8 +932,9 @@ void segment_register(CLI::App& app, int& exit_code) {
                 "Discard OUT.partial left by an unfinished run instead of resuming from it");
     c->add_flag("--cuda", o->cuda, "SAM: use ONNX Runtime's CUDA execution provider when it has one");
     c->add_flag("--quiet", o->quiet, "No progress lines");
-    c->add_flag("--allow-empty", o->allow_empty,
-                "Accept an empty dataset or predictions file (write an empty output; default: an error, exit 1)");
+    c->add_flag(
+        "--allow-empty", o->allow_empty,
+        "Accept an empty dataset or predictions file (write an empty output; default: an error, exit 1)");
     c->callback([o, &exit_code] { exit_code = run_segment(*o); });
 }
 

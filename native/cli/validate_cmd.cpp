@@ -246,12 +246,14 @@ int run_validate(const validate_options& o) {
     const unsigned threads =
         o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
     std::atomic<size_t> next{0};
-    std::exception_ptr first;  // an exception in a worker is rethrown after the join (main's handler reports it)
+    std::exception_ptr
+        first;  // an exception in a worker is rethrown after the join (main's handler reports it)
     std::mutex first_mu;
     auto worker = [&] {
         try {
             for (size_t i; (i = next.fetch_add(1)) < samples.size();)
-                per[i] = check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
+                per[i] =
+                    check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
         } catch (...) {
             std::lock_guard<std::mutex> lk(first_mu);
             if (!first) first = std::current_exception();

@@ -43,10 +43,11 @@ result<dataset> dataset_load(const std::string& dir, const load_options& opt) {
     }
     const std::string path = path_join(dir, "samples.jsonl");
     if (!file_exists(path)) {
-        error e = make_error(errc::io_error,
-                             "this folder has no samples.jsonl, so it is not a dataset folder: point --data at "
-                             "the folder that holds samples.jsonl, or make one with `affordance import` "
-                             "(or tools/hf_to_dataset.py for ReasonAff)");
+        error e =
+            make_error(errc::io_error,
+                       "this folder has no samples.jsonl, so it is not a dataset folder: point --data at "
+                       "the folder that holds samples.jsonl, or make one with `affordance import` "
+                       "(or tools/hf_to_dataset.py for ReasonAff)");
         e.file = dir;
         return e;
     }
