@@ -1,16 +1,26 @@
 #!/usr/bin/env bash
-# Fuzzes the response parser (engine/src/response.cpp) and the JSON parser under it (json_lite.cpp)
-# with libFuzzer + AddressSanitizer + UBSan, seeded with the real Affordance-R1 outputs.
+# Fuzzes with libFuzzer + AddressSanitizer + UBSan (tests/fuzz/README.md):
+#  - response (default): the response parser (engine/src/response.cpp) and the JSON parser under it
+#    (json_lite.cpp), seeded with the real Affordance-R1 outputs;
+#  - masks: the mask readers: mask images (PNG/JPEG/BMP/GIF through stb_image, image.h's rule), MAT-files
+#    (matfile.cpp) and COCO RLE JSON / strings (dataset.cpp, rle.cpp), seeded by tests/fuzz/mask_seeds.py.
 #
-#   tools/fuzz.sh            # 30 seconds
-#   tools/fuzz.sh 600        # 10 minutes
+#   tools/fuzz.sh            # response parser, 30 seconds
+#   tools/fuzz.sh 600        # response parser, 10 minutes
+#   tools/fuzz.sh masks 20   # mask readers, 20 seconds
 #   tools/fuzz.sh 60 -jobs=2 # extra arguments go to libFuzzer
 #
 # Needs clang++ (clang 14) with libFuzzer (Debian: clang-14, libclang-rt-14-dev or the llvm-14 runtime).
-# Builds build/fuzz/fuzz_response; the growing corpus is build/fuzz/corpus and a crashing input is
-# written as build/fuzz/crash-*. Exits 0 when no crash or invariant violation was found.
+# Builds build/fuzz/fuzz_<target>; the growing corpus is build/fuzz/corpus (masks: build/fuzz/corpus_masks)
+# and a crashing input is written as build/fuzz/crash-*. Exits 0 when no crash or invariant violation
+# was found.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+target=response
+if [[ "${1:-}" == "masks" || "${1:-}" == "response" ]]; then
+  target="$1"
+  shift
+fi
 seconds="${1:-30}"
 shift || true
 
@@ -21,12 +31,29 @@ if ! command -v "$CXX" >/dev/null; then
 fi
 
 out=build/fuzz
+flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined
+       -Iengine/include -Iengine/src -Ibuild/third_party_include)
+
+if [[ "$target" == "masks" ]]; then
+  mkdir -p "$out/corpus_masks"
+  # The readers and what they call (dataset.cpp for rle_parse_json; stb_impl.cpp compiles stb_image).
+  "$CXX" "${flags[@]}" -ffp-contract=off \
+    engine/src/image.cpp engine/src/matfile.cpp engine/src/rle.cpp engine/src/dataset.cpp \
+    engine/src/json_util.cpp engine/src/mask.cpp engine/src/geometry.cpp engine/src/status.cpp \
+    engine/src/stb_impl.cpp engine/src/heatmap.cpp tests/fuzz/fuzz_masks.cpp -o "$out/fuzz_masks"
+  PY=/usr/bin/python3
+  [[ -x "$PY" ]] || PY=python3
+  "$PY" tests/fuzz/mask_seeds.py "$out/corpus_masks"
+  ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=1}" UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}" \
+    "$out/fuzz_masks" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=4096 \
+    -artifact_prefix="$out/" -print_final_stats=1 "$@" "$out/corpus_masks"
+  exit $?
+fi
+
 mkdir -p "$out/corpus"
-"$CXX" -std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
-  -Iengine/include -Iengine/src -Ibuild/third_party_include \
+"$CXX" "${flags[@]}" \
   engine/src/response.cpp engine/src/json_lite.cpp tests/fuzz/fuzz_response.cpp \
   -o "$out/fuzz_response"
-
 # Seeds: the six real outputs (copied, so libFuzzer's additions stay out of tests/fixtures).
 cp tests/fixtures/affordance-r1-outputs/*.txt "$out/corpus/"
 

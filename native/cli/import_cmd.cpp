@@ -9,6 +9,9 @@
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "cli/commands.h"
 #include "importers/importer.h"
@@ -25,13 +28,59 @@ struct import_cli_options {
     std::string out;
     bool copy_images = false, overwrite = false, quiet = false;
     int list = 20;
+    int label = -1;          // --label V (masks); -1: none
+    std::string labels;      // --labels name=value,... (masks)
 };
+
+// --labels "grasp=1,contain=2" -> [("grasp", 1), ("contain", 2)]; "" and a message when malformed.
+std::string parse_named_labels(const std::string& text, std::vector<std::pair<std::string, int>>& out) {
+    size_t i = 0;
+    while (i <= text.size()) {
+        size_t j = text.find(',', i);
+        if (j == std::string::npos) j = text.size();
+        const std::string item = text.substr(i, j - i);
+        const size_t eq = item.rfind('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 >= item.size())
+            return "--labels: '" + item + "' is not name=value (e.g. --labels grasp=1,contain=2)";
+        const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
+        if (value.find_first_not_of("0123456789") != std::string::npos || value.size() > 5 || std::stoi(value) > 65535)
+            return "--labels: the value of '" + name + "' must be an integer 0..65535, got '" + value + "'";
+        for (const auto& [n, v] : out)
+            if (n == name) return "--labels: '" + name + "' is named twice";
+        out.emplace_back(name, std::stoi(value));
+        i = j + 1;
+    }
+    return "";
+}
 
 void print_error(const error& e) { std::fprintf(stderr, "error: %s\n", error_string(e).c_str()); }
 
+// How the images were placed, in words, for the summary.
+std::string images_line(const native::dataset_writer& w, bool no_images) {
+    if (no_images) return "images: none (--no-images): eval works on this dataset; segment, review and validate need the images";
+    std::string s = "images: ";
+    auto part = [&](int64_t n, const char* what) {
+        if (n == 0) return;
+        if (s.size() > 8) s += ", ";
+        s += std::to_string(n) + " " + what;
+    };
+    part(w.images_linked_relative(), "linked with relative links (move the source and the dataset together, or re-import with --copy)");
+    part(w.images_linked(), "linked with absolute links");
+    part(w.images_copied(), w.images_linked_relative() + w.images_linked() > 0 ? "copied (on another file system than the dataset)" : "copied");
+    if (s.size() == 8) s += "none placed";
+    return s;
+}
+
 int run_import(const import_cli_options& o) {
     namespace fs = std::filesystem;
-    const native::import_options& imp = o.imp;
+    native::import_options imp = o.imp;
+    if (o.label >= 0) imp.mask_rule.labels = {o.label};
+    if (!o.labels.empty()) {
+        if (std::string why = parse_named_labels(o.labels, imp.named_labels); !why.empty()) {
+            std::fprintf(stderr, "error: %s\n", why.c_str());
+            return 2;
+        }
+    }
     if (!native::file_exists(imp.src) && !native::dir_exists(imp.src)) {
         std::fprintf(stderr, "error: %s: --src not found (the %s dataset's folder%s)\n", imp.src.c_str(), o.from.c_str(),
                      o.from == "coco" ? ", or its instances JSON" : "");
@@ -53,10 +102,23 @@ int run_import(const import_cli_options& o) {
         std::fprintf(stderr, "error: %s: --out is a file; name a folder (it is created if missing)\n", o.out.c_str());
         return 1;
     }
-    if (native::file_exists(native::path_join(o.out, "samples.jsonl")) && !o.overwrite) {
-        std::fprintf(stderr, "error: %s: already holds a dataset (samples.jsonl); choose another --out or pass --overwrite\n",
-                     o.out.c_str());
-        return 1;
+    for (const char* f : {"samples.jsonl", "dataset.json"})
+        if (native::file_exists(native::path_join(o.out, f)) && !o.overwrite) {
+            std::fprintf(stderr, "error: %s: already holds a dataset (%s); choose another --out or pass --overwrite\n",
+                         o.out.c_str(), f);
+            return 1;
+        }
+    if (o.from != "masks" && (o.label >= 0 || !o.labels.empty() || imp.no_images)) {
+        std::fprintf(stderr, "error: --label, --labels and --no-images are for --from masks\n");
+        return 2;
+    }
+    if (o.label >= 0 && !o.labels.empty()) {
+        std::fprintf(stderr, "error: give --label V (one value, one sample per row) or --labels name=value,... (one sample per named value), not both\n");
+        return 2;
+    }
+    if (imp.no_images && o.copy_images) {
+        std::fprintf(stderr, "error: --no-images and --copy contradict each other (no image is placed)\n");
+        return 2;
     }
 
     native::dataset_writer w;
@@ -69,11 +131,27 @@ int run_import(const import_cli_options& o) {
         wo.source = o.from + ": " + (ec ? imp.src : abs.lexically_normal().string());
     }
     wo.link_images = !o.copy_images;
+    wo.relative_links = true;
+    wo.allow_no_image = imp.no_images;
     wo.progress = !o.quiet;
     if (status s = w.open(o.out, wo); !s) {
         print_error(s.error());
+        w.discard();
         std::fprintf(stderr, "check that --out is a folder you can write to\n");
         return 1;
+    }
+    // Before converting anything: can we write there at all?
+    {
+        const std::string probe = native::path_join(o.out, ".affordance-import-probe");
+        status s = native::file_write_atomic(probe, "");
+        std::error_code ec;
+        fs::remove(probe, ec);
+        if (!s) {
+            print_error(s.error());
+            w.discard();
+            std::fprintf(stderr, "error: %s: --out cannot be written to; choose a folder you can write to\n", o.out.c_str());
+            return 1;
+        }
     }
     if (!o.quiet) std::fprintf(stderr, "affordance import --from %s: %s -> %s\n", o.from.c_str(), imp.src.c_str(), o.out.c_str());
 
@@ -93,8 +171,10 @@ int run_import(const import_cli_options& o) {
     }
     if (!st) {
         print_error(st.error());
+        w.discard();
         return 1;
     }
+    if (std::string n = rep.masks_read.note(); !n.empty()) rep.notes.push_back(n);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     const size_t shown = std::min(rep.problems.size(), size_t(std::max(0, o.list)));
@@ -109,10 +189,13 @@ int run_import(const import_cli_options& o) {
         std::fprintf(stderr, "error: no sample could be imported from %s (%lld read, %lld skipped, %lld filtered)%s\n",
                      imp.src.c_str(), (long long)rep.read, (long long)rep.skipped, (long long)rep.filtered,
                      rep.filtered > 0 && !imp.split.empty() ? ": check --split" : ": see the problems above");
+        w.discard();
+        if (!native::dir_exists(o.out)) std::fprintf(stderr, "  (nothing was left behind: %s is removed again)\n", o.out.c_str());
         return 1;
     }
     if (status s = w.finish(); !s) {
         print_error(s.error());
+        w.discard();
         return 1;
     }
     nlohmann::ordered_json r;
@@ -127,6 +210,14 @@ int run_import(const import_cli_options& o) {
     r["seconds"] = seconds;
     r["problems"] = rep.problems;
     r["notes"] = rep.notes;
+    nlohmann::ordered_json counters = nlohmann::ordered_json::object();
+    for (const auto& [k, v] : rep.counters) counters[k] = v;
+    r["counters"] = counters;
+    nlohmann::ordered_json rules = nlohmann::ordered_json::object();
+    for (const auto& [rule, e] : rep.masks_read.by_rule) rules[rule] = e.files;
+    r["mask_files"] = rules;
+    r["images"] = {{"linked_relative", w.images_linked_relative()}, {"linked_absolute", w.images_linked()},
+                   {"copied", w.images_copied()}};
     if (status s = native::file_write_atomic(native::path_join(o.out, "import-report.json"), r.dump(2) + "\n"); !s) {
         print_error(s.error());
         return 1;
@@ -134,6 +225,7 @@ int run_import(const import_cli_options& o) {
     std::printf("imported %lld samples from %s (%s) into %s in %.2f s: %lld read, %lld skipped, %lld filtered\n",
                 (long long)w.count(), imp.src.c_str(), o.from.c_str(), o.out.c_str(), seconds, (long long)rep.read,
                 (long long)rep.skipped, (long long)rep.filtered);
+    std::printf("%s\n", images_line(w, imp.no_images).c_str());
     return 0;
 }
 
@@ -149,7 +241,9 @@ void import_register(CLI::App& app, int& exit_code) {
     c->add_option("--out", o->out, "Output dataset folder (created if missing)")->required();
     c->add_option("--split", o->imp.split,
                   "Keep only this split; records without one are labelled with it (coco, masks)");
-    c->add_flag("--copy-images", o->copy_images, "Copy the images into OUT/images instead of linking them");
+    c->add_flag("--copy,--copy-images", o->copy_images,
+                "Copy the images into OUT/images. Default: relative symbolic links when the source is on the same "
+                "file system as OUT (moving both together keeps them working), copies otherwise; the summary says which");
     c->add_flag("--overwrite", o->overwrite, "Replace a dataset already in --out");
     c->add_option("--images", o->imp.images, "coco: the images folder (default: next to the JSON, then images/ beside it)");
     c->add_option("--mapping", o->imp.mapping,
@@ -159,6 +253,19 @@ void import_register(CLI::App& app, int& exit_code) {
         ->check(CLI::Range(0, 5));
     c->add_option("--heatmap-threshold", o->imp.heatmap_threshold, "agd20k: GT heat map >= threshold is the mask (0-255)")
         ->check(CLI::Range(0, 255));
+    c->add_option("--threshold", o->imp.mask_rule.threshold,
+                  "masks, instructpart: mask image files are foreground where grey >= T (1-255). Default: any "
+                  "non-zero value for PNG/BMP/GIF label images (> 0), grey >= 128 for JPEG (lossy: noise around "
+                  "the edges); the report says which rule read which files")
+        ->check(CLI::Range(1, 255));
+    c->add_option("--label", o->label,
+                  "masks: a label map holding several values: foreground is value V only (8- or 16-bit grey PNG)")
+        ->check(CLI::Range(0, 65535));
+    c->add_option("--labels", o->labels,
+                  "masks: name=value,... (e.g. grasp=1,contain=2): one sample per named value of each row's label "
+                  "map, id ID/NAME, affordance NAME; values absent from a map are counted, not written");
+    c->add_flag("--no-images", o->imp.no_images,
+                "masks: no image files (eval-only use): the size is the mask's, the sample's image is \"\"");
     c->add_flag("--umd-paper-sampling", o->imp.umd_paper_sampling, "umd: keep one frame in 30, as the paper's test split");
     c->add_flag("--quiet", o->quiet, "No progress on stderr");
     c->add_option("--list-problems", o->list, "How many skipped records to list on stderr (all go to OUT/import-report.json)");

@@ -8,6 +8,7 @@
 #include "aff/rle.h"
 #include "cli/commands.h"
 #include "io/files.h"
+#include "io/mask_file.h"
 
 namespace aff::cli {
 
@@ -20,16 +21,23 @@ nlohmann::ordered_json num(double v) {
 
 void print_error(const error& e) { std::fprintf(stderr, "error: %s\n", error_string(e).c_str()); }
 
-result<mask> load_png(const std::string& path) {
-    result<std::string> bytes = native::file_read(path);
-    if (!bytes) return bytes.error();
-    result<mask> m = image_decode_mask(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size());
-    if (!m) {
-        error e = m.error();
-        e.file = path;
-        return e;
-    }
+// A mask image under the one rule of aff/image.h (> 0 for PNG label images, >= 128 for JPEG, or the
+// user's --threshold / --label); a lossy file gets a note on stderr saying the rule it was read with.
+result<mask> load_png(const std::string& path, const mask_read_rule& rule = {}) {
+    native::mask_file_tally tally;
+    result<mask> m = native::mask_file_read(path, rule, &tally);
+    if (m && tally.any_lossy()) std::fprintf(stderr, "note: %s\n", tally.note().c_str());
     return m;
+}
+
+// --threshold T / --label V of the commands that read a mask image.
+void add_rule_options(CLI::App* c, const std::shared_ptr<mask_read_rule>& rule, const std::shared_ptr<int>& label) {
+    c->add_option("--threshold", rule->threshold,
+                  "Foreground is grey >= T (1-255). Default: any non-zero value for PNG/BMP/GIF (label images), "
+                  "grey >= 128 for JPEG (lossy compression leaves noise around the edges)")
+        ->check(CLI::Range(1, 255));
+    c->add_option("--label", *label, "A label map: foreground is value V only (8- or 16-bit grey)")
+        ->check(CLI::Range(0, 65535));
 }
 
 // --rle takes a file holding one RLE object, or the JSON text itself.
@@ -58,11 +66,15 @@ void mask_register(CLI::App& app, int& exit_code) {
 
     auto png = std::make_shared<std::string>();
     auto uncompressed = std::make_shared<bool>(false);
-    CLI::App* to_rle = m->add_subcommand("to-rle", "Print a PNG mask (any non-zero pixel is foreground) as a COCO RLE object");
+    auto rule = std::make_shared<mask_read_rule>();
+    auto label = std::make_shared<int>(-1);
+    CLI::App* to_rle = m->add_subcommand("to-rle", "Print a mask image as a COCO RLE object (PNG: any non-zero pixel is foreground; JPEG: grey >= 128)");
     to_rle->add_option("png", *png, "Mask image (PNG, or any format stb_image reads)")->required();
+    add_rule_options(to_rle, rule, label);
     to_rle->add_flag("--uncompressed", *uncompressed, "Write counts as a list of integers instead of the compressed string");
-    to_rle->callback([png, uncompressed, &exit_code] {
-        result<mask> mk = load_png(*png);
+    to_rle->callback([png, uncompressed, rule, label, &exit_code] {
+        if (*label >= 0) rule->labels = {*label};
+        result<mask> mk = load_png(*png, *rule);
         if (!mk) {
             print_error(mk.error());
             exit_code = 1;
@@ -108,7 +120,9 @@ void mask_register(CLI::App& app, int& exit_code) {
     CLI::App* info = m->add_subcommand("info", "Area, COCO bbox [x,y,w,h], inclusive box and representative points of a mask");
     info->add_option("png", *info_png, "Mask image");
     info->add_option("--rle", *info_rle, "A file holding one RLE object, or the JSON text itself");
-    info->callback([info_png, info_rle, &exit_code] {
+    add_rule_options(info, rule, label);
+    info->callback([info_png, info_rle, rule, label, &exit_code] {
+        if (*label >= 0) rule->labels = {*label};
         if (info_png->empty() == info_rle->empty()) {
             std::fprintf(stderr, "error: give either a PNG path or --rle (exactly one)\n");
             exit_code = 2;
@@ -116,7 +130,7 @@ void mask_register(CLI::App& app, int& exit_code) {
         }
         rle r;
         if (!info_png->empty()) {
-            result<mask> mk = load_png(*info_png);
+            result<mask> mk = load_png(*info_png, *rule);
             if (!mk) {
                 print_error(mk.error());
                 exit_code = 1;

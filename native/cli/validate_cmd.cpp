@@ -17,6 +17,7 @@
 
 #include "aff/dataset.h"
 #include "aff/image.h"
+#include "io/mask_file.h"
 #include "aff/rle.h"
 #include "cli/commands.h"
 #include "importers/walk.h"
@@ -125,12 +126,11 @@ std::vector<problem> check_sample(const std::string& dir, const sample& s, const
             continue;
         }
         const std::string file = native::path_join(dir, m.png_path);
-        result<std::string> bytes = native::file_read(file);
-        if (!bytes) {
+        if (!native::file_exists(file)) {
             add("unreadable_mask", "gt.masks[" + std::to_string(k) + "] " + m.png_path + " not found");
             continue;
         }
-        result<mask> mk = image_decode_mask(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size());
+        result<mask> mk = native::mask_file_read(file);  // the one rule of aff/image.h
         if (!mk) {
             add("unreadable_mask",
                 "gt.masks[" + std::to_string(k) + "] " + m.png_path + ": " + mk.error().message);

@@ -338,6 +338,8 @@ status import_coco(const import_options& opt, dataset_writer& out, import_report
         im.path = found;
     };
 
+    int64_t polygons_outside = 0, annotations_outside = 0;
+    std::vector<std::string> outside_examples;
     const json& anns = (*root)["annotations"];
     std::fprintf(stderr, "  %zu annotations, %zu images, %zu categories\n", anns.size(), images.size(), categories.size());
     for (size_t i = 0; i < anns.size(); ++i) {
@@ -393,6 +395,7 @@ status import_coco(const import_options& opt, dataset_writer& out, import_report
             continue;
         }
         rle mask;
+        int64_t outside_here = 0;  // polygons of this annotation with a vertex outside the image
         if (seg->is_array()) {  // polygons
             std::vector<std::vector<double>> polys;
             std::string bad;
@@ -404,22 +407,21 @@ status import_coco(const import_options& opt, dataset_writer& out, import_report
                 }
                 std::vector<double> xy;
                 xy.reserve(poly.size());
+                bool outside = false;
                 for (size_t q = 0; q < poly.size(); ++q) {
                     if (!poly[q].is_number()) {
                         bad = "segmentation[" + std::to_string(p) + "][" + std::to_string(q) + "] is not a number";
                         break;
                     }
                     const double v = poly[q].get<double>();
+                    // Vertices outside the image are kept: pycocotools rasterises the polygon and clips
+                    // the mask to the image (ref: cocoapi maskApi.c rleFrPoly), and so do we
+                    // (aff/polygon.h). They are only counted, for the report.
                     const double lim = (q % 2 == 0) ? im.width : im.height;
-                    if (std::isfinite(v) && (v < -1.0 || v > lim + 1.0)) {
-                        bad = "polygon " + std::to_string(p) + " point " + std::to_string(q / 2) + " (" +
-                              (q % 2 == 0 ? "x" : "y") + " = " + number_text(v) + ") lies outside the " +
-                              std::to_string(im.width) + "x" + std::to_string(im.height) +
-                              " image: the mask does not fit the image size";
-                        break;
-                    }
+                    if (std::isfinite(v) && (v < 0 || v > lim)) outside = true;
                     xy.push_back(v);
                 }
+                if (outside) ++outside_here;
                 polys.push_back(std::move(xy));
             }
             if (!bad.empty()) {
@@ -432,6 +434,11 @@ status import_coco(const import_options& opt, dataset_writer& out, import_report
                 continue;
             }
             mask = std::move(r.value());
+            if (outside_here > 0) {
+                polygons_outside += outside_here;
+                ++annotations_outside;
+                if (outside_examples.size() < 3) outside_examples.push_back(ann_id);
+            }
         } else if (seg->is_object()) {  // RLE, compressed or not
             auto sz = seg->find("size");
             auto counts = seg->find("counts");
@@ -511,7 +518,9 @@ status import_coco(const import_options& opt, dataset_writer& out, import_report
         for (const auto& b : boxes) s.gt_boxes.push_back({b[0], b[1], b[2], b[3]});
         for (const auto& p : points) s.gt_points.push_back({p[0], p[1]});
         if (rle_area(mask) == 0) {
-            skip("the mask has no foreground pixels");
+            skip(outside_here > 0 ? "the mask has no foreground pixels: its polygons lie outside the " +
+                                        std::to_string(im.width) + "x" + std::to_string(im.height) + " image"
+                                  : std::string("the mask has no foreground pixels"));
             continue;
         }
         s.gt_masks.push_back(mask_ref{std::move(mask), {}});
@@ -520,6 +529,16 @@ status import_coco(const import_options& opt, dataset_writer& out, import_report
             continue;
         }
         ++rep.written;
+    }
+    rep.count("polygons_outside_image", polygons_outside);
+    if (polygons_outside > 0) {
+        std::string ex;
+        for (const std::string& a : outside_examples) ex += (ex.empty() ? "" : ", ") + a;
+        rep.notes.push_back(file + ": " + std::to_string(polygons_outside) + " polygon(s) in " +
+                            std::to_string(annotations_outside) +
+                            " annotation(s) have vertices outside their image (annotation id " + ex +
+                            (annotations_outside > 3 ? ", ..." : "") +
+                            "); rasterised as pycocotools does, the parts outside clipped off");
     }
     return ok();
 }

@@ -5,10 +5,13 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "aff/image.h"
 #include "aff/status.h"
 #include "io/dataset_writer.h"
+#include "io/mask_file.h"
 
 namespace aff::native {
 
@@ -21,6 +24,13 @@ struct import_options {
     int heatmap_threshold = 128;     // agd20k: GT heat map >= threshold -> mask (0..255)
     bool umd_paper_sampling = false; // umd: keep one frame in 30 (index % 30 == 1) as the paper's test split
     std::string instructions;        // masks: the CSV or JSONL of instructions ("" = src/instructions.{jsonl,csv})
+    // Addition: how mask image files become masks (aff/image.h: > 0 lossless, >= 128 lossy, or
+    // --threshold T); masks, instructpart. `mask_rule.labels` is --label V (masks).
+    mask_read_rule mask_rule;
+    // masks: --labels name=value,...: every row becomes one sample per named value of its label map
+    // (id "<id>/<name>", affordance <name>); values without a pixel in a row are left out and counted.
+    std::vector<std::pair<std::string, int>> named_labels;
+    bool no_images = false;          // masks: no image files; the size comes from the mask (eval-only)
 };
 
 struct import_report {
@@ -30,6 +40,18 @@ struct import_report {
     // notes on records that were kept but deserve a look ("path: what"), e.g. an empty mask.
     int64_t filtered = 0;
     std::vector<std::string> notes;
+    // Addition: named counts for import-report.json "counters" (e.g. polygons_outside_image), in the
+    // order they were first set; and the rules the mask image files were read with.
+    std::vector<std::pair<std::string, int64_t>> counters;
+    mask_file_tally masks_read;
+    void count(const std::string& name, int64_t n) {
+        for (auto& [k, v] : counters)
+            if (k == name) {
+                v += n;
+                return;
+            }
+        counters.emplace_back(name, n);
+    }
     void skip(const std::string& path, const std::string& why) {
         ++skipped;
         problems.push_back(path + ": " + why);

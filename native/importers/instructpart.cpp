@@ -17,6 +17,7 @@
 #include "aff/rle.h"
 #include "importers/importer.h"
 #include "importers/walk.h"
+#include "io/mask_file.h"
 #include "io/files.h"
 
 namespace aff::native {
@@ -86,21 +87,31 @@ std::string str_field(const nlohmann::json& j, const char* key) {
     return it->get<std::string>();
 }
 
-// Mask files: PNG/BMP foreground is any non-zero pixel; JPEG (lossy: compression noise around 0)
-// foreground is grey >= 128.
-result<mask> read_mask(const std::string& path) {
-    result<std::string> bytes = file_read(path);
-    if (!bytes) return bytes.error();
-    const auto* p = reinterpret_cast<const uint8_t*>(bytes->data());
-    const std::string ext = walk::extension_lower(path);
-    if (ext == ".jpg" || ext == ".jpeg") {
-        result<heatmap> h = image_decode_heatmap(p, bytes->size());
-        if (!h) return h.error();
-        mask m(h->width, h->height);
-        for (size_t i = 0; i < h->values.size(); ++i) m.data()[i] = h->values[i] >= 128 ? 1 : 0;
-        return m;
+// The entries of a data_*.json document: a list, one entry object, or an object of entries; false when
+// it is none of these.
+bool entries_of(const nlohmann::json& doc, std::vector<const nlohmann::json*>& entries) {
+    if (doc.is_array()) {
+        for (const auto& e : doc) entries.push_back(&e);
+    } else if (doc.is_object() && doc.contains("image_path")) {
+        entries.push_back(&doc);
+    } else if (doc.is_object()) {
+        for (auto it = doc.begin(); it != doc.end(); ++it) entries.push_back(&it.value());
+    } else {
+        return false;
     }
-    return image_decode_mask(p, bytes->size());
+    return true;
+}
+
+// The sample id of one part entry: {image_base}-{object}-{part}/{action or affordance}, spaces as '_'.
+std::string part_id(const std::string& image_base, const nlohmann::json& part, std::string* mask_base = nullptr) {
+    auto str = [&](const char* key) {
+        auto it = part.find(key);
+        return it != part.end() && it->is_string() ? it->get<std::string>() : std::string();
+    };
+    const std::string base = image_base + "-" + spaces_to_underscores(str("object")) + "-" + spaces_to_underscores(str("part"));
+    if (mask_base) *mask_base = base;
+    const std::string action = str("action");
+    return base + "/" + spaces_to_underscores(action.empty() ? str("affordance") : action);
 }
 
 }  // namespace
@@ -129,7 +140,7 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
         e.file = opt.src;
         return e;
     }
-    std::vector<folder> folders;
+    std::vector<folder> folders, other_splits;
     for (const std::string& j : jsons) {
         folder f;
         f.json = j;
@@ -138,7 +149,10 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
         f.rank = f.split == "test" ? 0 : f.split == "val" ? 1 : f.split == "train" ? 2 : 3;
         std::error_code ec;
         f.number = number_in(std::filesystem::relative(f.dir, opt.src, ec).string());
-        if (!opt.split.empty() && f.split != opt.split) continue;
+        if (!opt.split.empty() && f.split != opt.split) {
+            other_splits.push_back(f);
+            continue;
+        }
         folders.push_back(f);
     }
     if (folders.empty()) {
@@ -172,13 +186,7 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
             continue;
         }
         std::vector<const nlohmann::json*> entries;
-        if (doc.is_array()) {
-            for (const auto& e : doc) entries.push_back(&e);
-        } else if (doc.is_object() && doc.contains("image_path")) {
-            entries.push_back(&doc);
-        } else if (doc.is_object()) {
-            for (auto it = doc.begin(); it != doc.end(); ++it) entries.push_back(&it.value());
-        } else {
+        if (!entries_of(doc, entries)) {
             rep.skip(f.json, "expected a list of {image_path, part_list} entries (file skipped)");
             continue;
         }
@@ -230,10 +238,8 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
                 const std::string object = str_field(part, "object"), part_name = str_field(part, "part");
                 const std::string affordance = str_field(part, "affordance"),
                                   action = str_field(part, "action");
-                const std::string mask_base =
-                    image_base + "-" + spaces_to_underscores(object) + "-" + spaces_to_underscores(part_name);
-                const std::string id =
-                    mask_base + "/" + spaces_to_underscores(action.empty() ? affordance : action);
+                std::string mask_base;
+                const std::string id = part_id(image_base, part, &mask_base);
                 if (auto s = seen.find(id); s != seen.end()) {
                     if (s->second != f.json) {  // nested train folders, or `all`
                         ++repeats;
@@ -269,7 +275,7 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
                              "mask not found (tried .png, .jpg, .jpeg, .bmp) (part '" + id + "' skipped)");
                     continue;
                 }
-                result<mask> m = read_mask(mask_path);
+                result<mask> m = mask_file_read(mask_path, opt.mask_rule, &rep.masks_read);
                 if (!m) {
                     rep.skip(mask_path, "unreadable mask: " + m.error().message + " (skipped)");
                     continue;
@@ -298,10 +304,12 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
                 s.id = id;
                 s.width = img.size.width;
                 s.height = img.size.height;
+                int variant = opt.instruction_variant;  // the variant `instruction` really holds
                 if (size_t(opt.instruction_variant) < instructions.size()) {
                     s.instruction = instructions[size_t(opt.instruction_variant)];
                 } else if (!instructions.empty()) {
                     s.instruction = instructions[0];
+                    variant = 0;
                     ++fallbacks;
                 }
                 s.object = object;
@@ -314,7 +322,8 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
                 nlohmann::ordered_json extra;
                 extra["action"] = action;
                 extra["instructions"] = instructions;
-                extra["instruction_variant"] = opt.instruction_variant;
+                extra["instruction_variant"] = variant;
+                if (variant != opt.instruction_variant) extra["instruction_variant_requested"] = opt.instruction_variant;
                 s.extra_json = extra.dump();
                 status a = out.add(std::move(s), img.path);
                 if (!a) {
@@ -325,6 +334,37 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
                 ++rep.written;
             }
         }
+    }
+    // Part entries of the other splits: left out by --split, counted as filtered (once each: the train
+    // folders are nested, and all/ repeats train + test).
+    if (!other_splits.empty()) {
+        std::unordered_map<std::string, int> left_out;  // id -> 1
+        std::map<std::string, int64_t> per_split;
+        for (const folder& f : other_splits) {
+            result<std::string> text = file_read(f.json);
+            if (!text) continue;
+            auto doc = nlohmann::json::parse(*text, nullptr, false);
+            std::vector<const nlohmann::json*> entries;
+            if (doc.is_discarded() || !entries_of(doc, entries)) continue;
+            for (const nlohmann::json* e : entries) {
+                if (!e->is_object()) continue;
+                const std::string image_path = str_field(*e, "image_path");
+                auto pl = e->find("part_list");
+                if (image_path.empty() || pl == e->end() || !pl->is_array()) continue;
+                for (const auto& part : *pl) {
+                    if (!part.is_object()) continue;
+                    const std::string id = part_id(walk::stem(image_path), part);
+                    if (seen.count(id) || !left_out.emplace(id, 1).second) continue;
+                    ++rep.filtered;
+                    ++per_split[f.split.empty() ? std::string("(none)") : f.split];
+                }
+            }
+        }
+        std::string list;
+        for (const auto& [sp, n] : per_split) list += (list.empty() ? "" : ", ") + sp + " " + std::to_string(n);
+        if (!per_split.empty())
+            rep.notes.push_back(opt.src + ": --split " + opt.split + " left out " + std::to_string(left_out.size()) +
+                                " part entries of other splits (" + list + "), counted as filtered");
     }
     if (repeats > 0) {
         std::string from;

@@ -1,7 +1,10 @@
 // `affordance import --from masks`: the escape hatch. A folder of images and PNG masks plus an
 // instructions file, CSV (header id,image,mask,instruction[,object,part,affordance,split], any column
 // order) or JSONL (objects with those keys). Paths are relative to --src (or absolute). Each row
-// becomes one sample whose mask (any non-zero pixel is foreground) is stored inline as COCO RLE.
+// becomes one sample whose mask is stored inline as COCO RLE: foreground by the one rule of aff/image.h
+// (any non-zero value for PNG label images, grey >= 128 for JPEG, --threshold T, --label V), or with
+// --labels name=value,... one sample per named value present. --no-images: no image files, the size
+// is the mask's.
 // A bad row (missing image, unreadable mask, size mismatch, duplicate id) is reported with the file,
 // line and row number, and skipped. docs/formats.md, "Importing", is the reference.
 #include <cstdio>
@@ -12,6 +15,7 @@
 #include <vector>
 
 #include "aff/image.h"
+#include "io/mask_file.h"
 #include "aff/rle.h"
 #include "importers/importer.h"
 #include "importers/walk.h"
@@ -248,6 +252,13 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
     }
 
     std::unordered_map<std::string, extent> probed;  // image path -> size
+    const bool named = !opt.named_labels.empty();
+    mask_read_rule rule = opt.mask_rule;
+    if (named) {
+        rule.labels.clear();
+        for (const auto& [name, v] : opt.named_labels) rule.labels.push_back(v);  // any of them: read once
+    }
+    int64_t absent_labels = 0;  // (row, named value) pairs without a pixel
     for (row& x : rows) {
         ++rep.read;
         const std::string where = path + ":" + std::to_string(x.line) + ": row " + std::to_string(x.number);
@@ -260,8 +271,8 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
             skip("no id");
             continue;
         }
-        if (x.image.empty()) {
-            skip("no image path");
+        if (x.image.empty() && !opt.no_images) {
+            skip("no image path (pass --no-images to import masks without images, for eval)");
             continue;
         }
         if (x.masks.empty()) {
@@ -273,65 +284,120 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
             ++rep.filtered;
             continue;
         }
-        const std::string image_path = path_join(opt.src, x.image);
-        extent size;
-        if (auto it = probed.find(image_path); it != probed.end()) {
-            size = it->second;
-        } else {
-            if (!file_exists(image_path)) {
-                skip("image " + image_path + " not found");
-                continue;
+        const std::string image_path = x.image.empty() ? std::string() : path_join(opt.src, x.image);
+        extent size{0, 0};
+        if (!opt.no_images) {
+            if (auto it = probed.find(image_path); it != probed.end()) {
+                size = it->second;
+            } else {
+                if (!file_exists(image_path)) {
+                    skip("image " + image_path + " not found (pass --no-images to import masks without images, for eval)");
+                    continue;
+                }
+                result<extent> e = walk::probe_image_file(image_path);
+                if (!e) {
+                    skip("image " + image_path + ": " + e.error().message);
+                    continue;
+                }
+                size = *e;
+                probed.emplace(image_path, size);
             }
-            result<extent> e = walk::probe_image_file(image_path);
-            if (!e) {
-                skip("image " + image_path + ": " + e.error().message);
-                continue;
-            }
-            size = *e;
-            probed.emplace(image_path, size);
         }
-        sample s;
-        s.id = x.id;
-        s.width = size.width;
-        s.height = size.height;
-        s.instruction = x.instruction;
-        s.object = x.object;
-        s.part = x.part;
-        s.affordance = x.affordance;
-        s.split = split;
+        // The masks of the row; with --labels, the label values they hold (decoded once, split below).
         std::string bad;
-        bool empty = true;
+        std::vector<std::string> mask_paths;
+        std::vector<mask> decoded;
         for (const std::string& m : x.masks) {
             const std::string mp = path_join(opt.src, m);
-            result<std::string> bytes = file_read(mp);
-            if (!bytes) {
-                bad = "mask " + mp + " cannot be read: " + bytes.error().message;
-                break;
-            }
-            result<mask> mk = image_decode_mask(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size());
+            result<mask> mk = mask_file_read(mp, rule, &rep.masks_read);
             if (!mk) {
-                bad = "mask " + mp + " cannot be decoded: " + mk.error().message;
+                bad = "mask " + mp + " cannot be read: " + mk.error().message;
                 break;
             }
+            if (size.width == 0) size = extent{mk->width(), mk->height()};  // --no-images: the first mask's size
             if (mk->width() != size.width || mk->height() != size.height) {
-                bad = "mask " + mp + " is " + std::to_string(mk->width()) + "x" + std::to_string(mk->height()) + " but image " +
-                      image_path + " is " + std::to_string(size.width) + "x" + std::to_string(size.height);
+                bad = "mask " + mp + " is " + std::to_string(mk->width()) + "x" + std::to_string(mk->height()) +
+                      (opt.no_images ? " but the row's first mask is " : " but image " + image_path + " is ") +
+                      std::to_string(size.width) + "x" + std::to_string(size.height);
                 break;
             }
-            rle r = rle_encode(mk->view());
-            empty = empty && rle_area(r) == 0;
-            s.gt_masks.push_back(mask_ref{std::move(r), {}});
+            mask_paths.push_back(mp);
+            decoded.push_back(std::move(mk.value()));
         }
-        if (bad.empty() && empty) bad = "the mask has no foreground pixels";
         if (!bad.empty()) {
             skip(bad);
             continue;
         }
-        if (status st = out.add(std::move(s), image_path); !st) {
-            skip(error_string(st.error()));
+        sample base;
+        base.width = size.width;
+        base.height = size.height;
+        base.instruction = x.instruction;
+        base.object = x.object;
+        base.part = x.part;
+        base.affordance = x.affordance;
+        base.split = split;
+        if (opt.no_images) base.image = x.image;  // kept as written (not placed), possibly ""
+        // One sample (the rule's foreground), or one per named label value.
+        std::vector<std::pair<std::string, mask_read_rule>> outputs;
+        if (!named) {
+            outputs.emplace_back("", rule);
+        } else {
+            for (const auto& [name, v] : opt.named_labels) outputs.emplace_back(name, mask_read_rule{0, {v}});
+        }
+        int64_t written_here = 0;
+        for (const auto& [name, r] : outputs) {
+            sample s = base;
+            s.id = name.empty() ? x.id : x.id + "/" + name;
+            if (!name.empty()) s.affordance = name;
+            bool empty = true;
+            for (size_t k = 0; k < decoded.size() && bad.empty(); ++k) {
+                rle enc;
+                if (named) {
+                    // Re-read under this one value (the files are small next to the decode of the image).
+                    result<mask> mk = mask_file_read(mask_paths[k], r, nullptr);
+                    if (!mk) {
+                        bad = "mask " + mask_paths[k] + " cannot be read: " + mk.error().message;
+                        break;
+                    }
+                    enc = rle_encode(mk->view());
+                } else {
+                    enc = rle_encode(decoded[k].view());
+                }
+                empty = empty && rle_area(enc) == 0;
+                s.gt_masks.push_back(mask_ref{std::move(enc), {}});
+            }
+            if (!bad.empty()) break;
+            if (empty) {
+                if (named) {
+                    ++absent_labels;
+                    continue;
+                }
+                bad = rule.labels.empty() ? "the mask has no foreground pixels"
+                                          : "the mask has no pixel of value " + std::to_string(rule.labels[0]);
+                break;
+            }
+            if (status st = out.add(std::move(s), opt.no_images ? std::string() : image_path); !st) {
+                bad = error_string(st.error());
+                break;
+            }
+            ++written_here;
+        }
+        if (!bad.empty()) {
+            skip(bad);
             continue;
         }
-        ++rep.written;
+        if (named && written_here == 0) {
+            skip("the label map has none of the values of --labels");
+            continue;
+        }
+        rep.written += written_here;
+    }
+    if (named) {
+        rep.count("label_values_absent", absent_labels);
+        if (absent_labels > 0)
+            rep.notes.push_back(path + ": " + std::to_string(absent_labels) +
+                                " (row, --labels value) pair(s) have no pixel of that value in the row's masks: "
+                                "no sample for them");
     }
     return ok();
 }

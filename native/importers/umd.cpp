@@ -64,7 +64,8 @@ status import_umd(const import_options& opt, dataset_writer& out, import_report&
         e.file = opt.src;
         return e;
     }
-    int64_t annotated = 0, sampled_out = 0, unknown_ids = 0;
+    int64_t annotated = 0, sampled_out = 0, unknown_ids = 0;  // unknown_ids: frames holding values > 7
+    std::array<bool, 256> unknown_values{};
     std::string first_unknown;
     mat_parse_options mo;
     mo.only = "gt_label";
@@ -140,11 +141,14 @@ status import_umd(const import_options& opt, dataset_writer& out, import_report&
         }
         std::array<int64_t, 256> hist{};
         for (uint8_t v : ids) ++hist[v];
+        bool frame_has_unknown = false;
         for (int k = 8; k < 256; ++k)
             if (hist[size_t(k)]) {
-                ++unknown_ids;
+                frame_has_unknown = true;
+                unknown_values[size_t(k)] = true;
                 if (first_unknown.empty()) first_unknown = path + " (id " + std::to_string(k) + ")";
             }
+        if (frame_has_unknown) ++unknown_ids;  // frames, not values
         // gt_label is column-major H x W: exactly COCO RLE's order.
         std::vector<uint8_t> bin(ids.size());
         for (int k = 1; k <= 7; ++k) {
@@ -180,10 +184,19 @@ status import_umd(const import_options& opt, dataset_writer& out, import_report&
     if (opt.umd_paper_sampling)
         rep.notes.push_back(opt.src + ": paper sampling kept " + std::to_string(annotated - sampled_out) +
                             " of " + std::to_string(annotated) + " annotated frames (frame index % 30 == 1)");
-    if (unknown_ids > 0)
-        rep.notes.push_back(opt.src + ": " + std::to_string(unknown_ids) +
-                            " label values above 7 (not UMD affordance ids) were ignored, first in " +
-                            first_unknown);
+    if (unknown_ids > 0) {
+        std::string values;
+        int distinct = 0;
+        for (int k = 8; k < 256; ++k)
+            if (unknown_values[size_t(k)]) {
+                if (++distinct <= 8) values += (values.empty() ? "" : ", ") + std::to_string(k);
+            }
+        if (distinct > 8) values += ", ...";
+        rep.notes.push_back(opt.src + ": " + std::to_string(unknown_ids) + " frame(s) hold label values above 7 (" +
+                            std::to_string(distinct) + " distinct: " + values +
+                            "; not UMD affordance ids), ignored; first in " + first_unknown);
+    }
+    rep.count("frames_with_unknown_labels", unknown_ids);
     return ok();
 }
 

@@ -1,4 +1,5 @@
 #include "io/dataset_io.h"
+#include "io/mask_file.h"
 
 #include <nlohmann/json.hpp>
 
@@ -89,16 +90,9 @@ result<std::vector<rle>> dataset_gt_parts(const dataset& ds, const sample& s) {
             continue;
         }
         const std::string file = path_join(ds.dir, m.png_path);
-        result<std::string> bytes = file_read(file);
-        if (!bytes) {
-            error e = bytes.error();
-            e.message += " (GT mask of sample '" + s.id + "')";
-            return e;
-        }
-        result<mask> mk = image_decode_mask(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size());
+        result<mask> mk = mask_file_read(file);  // the one rule of aff/image.h (> 0, or >= 128 for JPEG)
         if (!mk) {
             error e = mk.error();
-            e.file = file;
             e.message += " (GT mask of sample '" + s.id + "')";
             return e;
         }

@@ -3,7 +3,7 @@
 # reads the real model outputs in tests/fixtures (-sNODERAWFS=1 under wasm).
 set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity reward sam matfile polygon)
 # Later modules (review, prompt, chat, judge, ...) join when their test file exists.
-foreach(name review prompt chat judge overlay)
+foreach(name review prompt chat judge overlay image)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.cpp)
     list(APPEND AFF_ENGINE_TESTS ${name})
   endif()
@@ -34,3 +34,7 @@ target_include_directories(engine_json_lite_test PRIVATE ${CMAKE_SOURCE_DIR}/eng
 target_compile_definitions(engine_response_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
 # engine.reward also reads the six real outputs in tests/fixtures/affordance-r1-outputs.
 target_compile_definitions(engine_reward_test PRIVATE AFF_FIXTURES_DIR="${CMAKE_SOURCE_DIR}/tests/fixtures")
+# engine.image writes its JPEG fixtures with stb_image_write (compiled into aff_engine).
+if(TARGET engine_image_test)
+  target_include_directories(engine_image_test SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
+endif()

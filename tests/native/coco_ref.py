@@ -1,6 +1,8 @@
 """An independent, slow, obviously-correct reference for the CLI tests, written from the specs in
 ../shared/reference (coco-rle.md, affordance-r1.md section 7): COCO RLE in numpy, the segmentation
 metrics with numpy's own thresholds, and the AGD20K heat-map formulas. Never imports our code."""
+import math
+
 import numpy as np
 
 
@@ -109,3 +111,88 @@ def heat_r1(pred, gt):
     fix = ((gg - gg.min()) / (gg.max() - gg.min() + 1e-12)) > 0.1
     nss = np.sum(smap * fix) / np.sum(fix + 1e-12)
     return float(kld), float(sim), float(nss)
+
+
+def _trunc(v):
+    """C's (int) cast of a double: truncation toward zero."""
+    return int(v)
+
+
+def poly_counts(xy, h, w):
+    """One COCO polygon [x0, y0, x1, y1, ...] -> uncompressed counts, as pycocotools rasterises it
+    (cocoapi common/maskApi.c, rleFrPoly, as pycocotools 2.0 ships it): every vertex is put on a 5x finer
+    grid with (int)(5 v + 0.5); each edge is sampled one fine step at a time along its longer axis, from
+    the edge's lower end (the samples are listed from its start), the other coordinate rounded the same
+    way; wherever two consecutive samples change the fine x, the pixel column whose centre lies between
+    them (if it is a column of the image) gets a boundary at row ceil(clamp((min v + 0.5) / 5 - 0.5, 0, h));
+    the boundaries x * h + row (plus h * w) are sorted and differenced into runs, and a zero run merges
+    the two runs around it. Vertices may lie anywhere: what falls outside the image is clipped by the
+    column test and the row clamp. Plain Python integers and floats (IEEE doubles, no fused multiply-add)."""
+    k = len(xy) // 2
+    fx = [_trunc(5.0 * xy[2 * j] + 0.5) for j in range(k)]
+    fy = [_trunc(5.0 * xy[2 * j + 1] + 0.5) for j in range(k)]
+    fx.append(fx[0])
+    fy.append(fy[0])
+    us, vs = [], []
+    for j in range(k):
+        xs, ys, xe, ye = fx[j], fy[j], fx[j + 1], fy[j + 1]
+        dx, dy = abs(xe - xs), abs(ys - ye)
+        if dx == 0 and dy == 0:
+            # A repeated vertex: maskApi.c divides 0 by 0 for the row; that row is never looked at,
+            # since the fine x is the same on both sides of this sample.
+            us.append(xs)
+            vs.append(ys)
+            continue
+        flip = (dx >= dy and xs > xe) or (dx < dy and ys > ye)
+        if flip:
+            xs, xe, ys, ye = xe, xs, ye, ys
+        if dx >= dy:
+            s = (ye - ys) / dx
+            for d in range(dx + 1):
+                t = dx - d if flip else d
+                us.append(t + xs)
+                vs.append(_trunc(ys + s * t + 0.5))
+        else:
+            s = (xe - xs) / dy
+            for d in range(dy + 1):
+                t = dy - d if flip else d
+                vs.append(t + ys)
+                us.append(_trunc(xs + s * t + 0.5))
+    bounds = []
+    for j in range(1, len(us)):
+        if us[j] == us[j - 1]:
+            continue
+        xd = float(us[j] if us[j] < us[j - 1] else us[j] - 1)
+        xd = (xd + 0.5) / 5.0 - 0.5
+        if math.floor(xd) != xd or xd < 0 or xd > w - 1:
+            continue
+        yd = float(vs[j] if vs[j] < vs[j - 1] else vs[j - 1])
+        yd = (yd + 0.5) / 5.0 - 0.5
+        yd = min(max(yd, 0.0), float(h))
+        bounds.append(int(xd) * h + math.ceil(yd))
+    bounds.append(h * w)
+    bounds.sort()
+    diffs, prev = [], 0
+    for b in bounds:
+        diffs.append(b - prev)
+        prev = b
+    counts, j = [diffs[0]], 1
+    while j < len(diffs):
+        if diffs[j] > 0:
+            counts.append(diffs[j])
+            j += 1
+        else:
+            j += 1
+            if j < len(diffs):
+                counts[-1] += diffs[j]
+                j += 1
+    return counts
+
+
+def polys_mask(polys, h, w):
+    """A COCO object of several polygons -> HxW bool mask: the union of their masks (pycocotools
+    frPyObjects + merge)."""
+    m = np.zeros((h, w), bool)
+    for p in polys:
+        m |= rle_decode(poly_counts(p, h, w), h, w).astype(bool)
+    return m
