@@ -37,10 +37,22 @@ flags=(-std=c++20 -O1 -g -fsanitize=fuzzer,address,undefined -fno-sanitize-recov
 if [[ "$target" == "masks" ]]; then
   mkdir -p "$out/corpus_masks"
   # The readers and what they call (dataset.cpp for rle_parse_json; stb_impl.cpp compiles stb_image).
-  "$CXX" "${flags[@]}" -ffp-contract=off \
-    engine/src/image.cpp engine/src/matfile.cpp engine/src/rle.cpp engine/src/dataset.cpp \
-    engine/src/json_util.cpp engine/src/mask.cpp engine/src/geometry.cpp engine/src/status.cpp \
-    engine/src/stb_impl.cpp engine/src/heatmap.cpp tests/fuzz/fuzz_masks.cpp -o "$out/fuzz_masks"
+  # One object per source, rebuilt when the source or an engine header is newer (stb_impl.cpp under
+  # ASan takes minutes on a busy machine).
+  mkdir -p "$out/obj"
+  objs=()
+  for src in engine/src/image.cpp engine/src/matfile.cpp engine/src/rle.cpp engine/src/dataset.cpp \
+             engine/src/json_util.cpp engine/src/mask.cpp engine/src/geometry.cpp engine/src/status.cpp \
+             engine/src/stb_impl.cpp engine/src/heatmap.cpp tests/fuzz/fuzz_masks.cpp; do
+    obj="$out/obj/$(basename "${src%.cpp}").o"
+    newest=$(ls -t "$src" engine/include/aff/*.h | head -1)
+    [[ "$src" == *stb_impl.cpp ]] && newest="$src"
+    if [[ ! -f "$obj" || "$newest" -nt "$obj" ]]; then
+      "$CXX" "${flags[@]}" -ffp-contract=off -c "$src" -o "$obj"
+    fi
+    objs+=("$obj")
+  done
+  "$CXX" -fsanitize=fuzzer,address,undefined "${objs[@]}" -o "$out/fuzz_masks"
   PY=/usr/bin/python3
   [[ -x "$PY" ]] || PY=python3
   "$PY" tests/fuzz/mask_seeds.py "$out/corpus_masks"

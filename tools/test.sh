@@ -36,6 +36,14 @@ if tools/fuzz.sh 20 > build/fuzz.log 2>&1; then
 else
   failed=1; failed_total=$((failed_total + 1)); tail -30 build/fuzz.log
 fi
+# The mask readers (PNG/JPEG/BMP/GIF, MAT-files, COCO RLE JSON): tools/fuzz.sh masks, 20 s of fuzzing
+# (plus about a minute to build the ASan objects the first time).
+echo "== fuzz (mask readers, 20 s)"
+if tools/fuzz.sh masks 20 > build/fuzz_masks.log 2>&1; then
+  passed_total=$((passed_total + 1)); tail -2 build/fuzz_masks.log
+else
+  failed=1; failed_total=$((failed_total + 1)); tail -30 build/fuzz_masks.log
+fi
 
 echo "== done in $(( $(date +%s) - start )) s"
 echo "all: ${passed_total} passed, ${failed_total} failed"

@@ -112,6 +112,10 @@ int run_import(const import_cli_options& o) {
         std::fprintf(stderr, "error: --label, --labels and --no-images are for --from masks\n");
         return 2;
     }
+    if (imp.mask_rule.threshold > 0 && o.from != "masks" && o.from != "instructpart") {
+        std::fprintf(stderr, "error: --threshold is for the layouts that read mask images (masks, instructpart); agd20k has --heatmap-threshold\n");
+        return 2;
+    }
     if (o.label >= 0 && !o.labels.empty()) {
         std::fprintf(stderr, "error: give --label V (one value, one sample per row) or --labels name=value,... (one sample per named value), not both\n");
         return 2;

@@ -57,7 +57,7 @@ status file_place(const std::string& source, const std::string& dest, bool link,
     fs::path link_to = target;
     if (link && relative) {
         // The link is resolved from the folder that holds it, so relative to that folder's real path.
-        const fs::path folder = fs::weakly_canonical(fs::absolute(dest).parent_path(), ec);
+        const fs::path folder = fs::weakly_canonical(fs::absolute(dest, ec).parent_path(), ec);
         struct stat a {}, b {};
         const bool same_fs = !ec && ::stat(target.c_str(), &a) == 0 && ::stat(folder.c_str(), &b) == 0 &&
                              a.st_dev == b.st_dev;
@@ -124,16 +124,15 @@ status dataset_writer::add(sample s, const std::string& source_image) {
         } else {
             const std::string images_dir = path_join(dir_, "images");
             if (used_names_.empty()) {
-                if (!dir_exists(images_dir)) created_.push_back(fs::absolute(images_dir).lexically_normal().string());
+                if (!dir_exists(images_dir)) created_.push_back(fs::absolute(images_dir, ec).lexically_normal().string());
                 if (status st = make_dirs(images_dir); !st) return st;
             }
             const std::string name = unique_name(fs::path(source_image).filename().string(), used_names_);
             const std::string dest = path_join(images_dir, name);
-            std::error_code ec;
             const bool existed = fs::exists(fs::symlink_status(dest, ec));
             placed how = placed::linked;
             if (status st = file_place(source_image, dest, opt_.link_images, opt_.relative_links, &how); !st) return st;
-            if (!existed) created_.push_back(fs::absolute(dest).lexically_normal().string());
+            if (!existed) created_.push_back(fs::absolute(dest, ec).lexically_normal().string());
             (how == placed::copied ? copied_ : how == placed::linked_relative ? linked_relative_ : linked_)++;
             used_names_.insert(name);
             s.image = "images/" + name;
@@ -169,7 +168,7 @@ status dataset_writer::add_file(const std::string& relative_path, std::string_vi
     }
     const bool existed = fs::exists(fs::symlink_status(path, ec));
     if (status s = file_write_atomic(path, bytes); !s) return s;
-    if (!existed) created_.push_back(fs::absolute(path).lexically_normal().string());
+    if (!existed) created_.push_back(fs::absolute(path, ec).lexically_normal().string());
     return ok();
 }
 

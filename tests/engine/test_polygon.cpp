@@ -204,6 +204,22 @@ TEST(clipped_bottom) {
     CHECK_EQ(aff::rle_area(*r), 12u);
 }
 
+// A vertex half a pixel past the right border (640.5 on a 640-wide image, in small): (2,0) (4.5,0)
+// (4.5,2) (2,2) on H = 2, W = 4 (issue 11: such polygons must be imported, as pycocotools keeps them).
+// 5x grid: X = 10, (int)(22.5 + .5) = 23; Y = 0, 10.
+//  edge 0 (10,0)->(23,0): rising u; integer xd for u[j-1] = 12, 17, 22 -> x = 2, 3, 4; x = 4 > W-1 = 3
+//    is dropped (the clip); yd = ceil(clamp(0.5/5 - .5 = -0.4) = 0) = 0 -> boundaries 4, 6.
+//  edge 2 (23,10)->(10,10): flip, falling u; min-ish u = 22, 17, 12 -> x = 4 (dropped), 3, 2;
+//    yd = ceil(10.5/5 - .5 = 1.6) = 2 -> boundaries 8, 6.
+// Sorted with H*W = 8: 4 6 6 8 8 -> differences 4 2 0 2 0; the zeros merge: counts 4 4 (columns 2, 3
+// whole, the part beyond x = 4 clipped off); area 4.
+TEST(vertex_past_the_right_border) {
+    auto r = aff::rle_from_polygon({2, 0, 4.5, 0, 4.5, 2, 2, 2}, 2, 4);
+    REQUIRE(r);
+    CHECK_EQ(r->counts, (std::vector<uint32_t>{4, 4}));
+    CHECK_EQ(aff::rle_area(*r), 4u);
+}
+
 // Several polygons make one object: their union. The two fractional rectangles of
 // rectangle_fractional_corners (columns 2..7, rows 2..5) and its copy shifted right by 3 (columns
 // 5..10, rows 2..5) overlap on columns 5..7: union columns 2..10, area 9 x 4 = 36, one run per column.

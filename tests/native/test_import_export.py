@@ -149,11 +149,12 @@ COCO_JSON = {
         {"id": 16, "image_id": 5, "category_id": 2, "segmentation": {"size": [30, 40], "counts": CROWD_COUNTS},
          "iscrowd": 1},
         {"id": 17, "image_id": 4, "category_id": 4, "segmentation": [[1, 1, 5, 1, 5, 5]], "iscrowd": 0},
+        # a vertex far outside the 10x10 image: pycocotools clips it, so it is imported (issue 11, bug 10)
+        {"id": 24, "image_id": 1, "category_id": 1, "segmentation": [[1, 1, 100, 1, 5, 7]]},
         # bad ones, each reported with the file and its annotation id
         {"id": 21, "image_id": 99, "category_id": 1, "segmentation": [[1, 1, 9, 1, 5, 7]]},
         {"id": 22, "image_id": 5, "category_id": 1, "segmentation": {"size": [29, 40], "counts": "0"}},
         {"id": 23, "image_id": 1, "category_id": 1, "segmentation": [[1, 1, 9, 1]]},
-        {"id": 24, "image_id": 1, "category_id": 1, "segmentation": [[1, 1, 100, 1, 5, 7]]},
         {"id": 25, "image_id": 1, "category_id": 42, "segmentation": [[1, 1, 9, 1, 5, 7]]},
         {"id": 26, "image_id": 6, "category_id": 1, "segmentation": [[1, 1, 9, 1, 5, 7]]},
         {"id": 27, "image_id": 7, "category_id": 1, "segmentation": [[1, 1, 9, 1, 5, 7]]},
@@ -163,8 +164,8 @@ COCO_JSON = {
 COCO_FILE = os.path.join(COCO, "instances.json")
 with open(COCO_FILE, "w") as f:
     json.dump(COCO_JSON, f)
-GOOD_IDS = ["1_11", "2_12", "3_13", "4_14", "5_15", "5_16", "4_17"]
-BAD_IDS = [21, 22, 23, 24, 25, 26, 27, 28]
+GOOD_IDS = ["1_11", "2_12", "3_13", "4_14", "5_15", "5_16", "4_17", "1_24"]
+BAD_IDS = [21, 22, 23, 25, 26, 27, 28]
 
 
 def import_coco(src, out, *extra, check=0):
@@ -183,6 +184,9 @@ def coco_polygons_match_pycocotools_hand_traces():
         assert len(m) == 1, (sid, m)
         assert counts_of(m[0]) == want, (sid, counts_of(m[0]), want)
         assert int(mask_of(m[0]).sum()) == area, (sid, int(mask_of(m[0]).sum()))
+    # Annotation 24 reaches x = 100 on a 10-wide image: pycocotools' rleFrPoly (coco_ref.poly_counts)
+    # clips it, and so must the import.
+    assert counts_of(S1["1_24"]["gt"]["masks"][0]) == ref.poly_counts([1, 1, 100, 1, 5, 7], 10, 10)
     assert S1["3_13"]["width"] == 12 and S1["3_13"]["height"] == 10
     assert S1["3_13"]["gt"]["masks"][0]["size"] == [10, 12]
 
@@ -222,14 +226,14 @@ def coco_bad_annotations_are_reported_and_skipped():
     for a in BAD_IDS:
         assert f"annotation id {a} " in err, (a, err)
     assert "instances.json" in err
-    for word in ["unknown image_id 99", "does not fit the image", "at least 3 points", "outside",
+    for word in ["unknown image_id 99", "does not fit the image", "at least 3 points",
                  "unknown category_id 42", "missing.png", "50x50", "bad RLE"]:
         assert word in err, (word, err)
     rep = json.load(open(os.path.join(IMP1, "import-report.json")))
     assert rep["format"] == "affordance-studio/import-report" and rep["version"] == 1
     assert rep["read"] == len(GOOD_IDS) + len(BAD_IDS) and rep["skipped"] == len(BAD_IDS), rep
     assert rep["written"] == len(GOOD_IDS) and len(rep["problems"]) == len(BAD_IDS), rep
-    assert "imported 7 samples" in P_IMP1.stdout, P_IMP1.stdout
+    assert "imported 8 samples" in P_IMP1.stdout, P_IMP1.stdout
 
 
 @case
