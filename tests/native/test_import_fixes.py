@@ -265,16 +265,18 @@ def import_refuses_a_dataset_folder_before_converting():
 
 @case
 def a_failed_import_leaves_nothing_it_created():
-    rows = [{"id": "cup", "image": "cup.png", "mask": "cup_labels.png"}]
-    # A new --out (two levels): removed again. No pixel has the value 7 -> nothing can be imported.
+    # The only row's mask is empty -> nothing can be imported (exit 1).
+    write_png(os.path.join(MASKS, "cup_empty.png"), np.zeros((45, 61)))
+    rows = [{"id": "cup", "image": "cup.png", "mask": "cup_empty.png"}]
+    # A new --out (two levels): removed again, with its new parent.
     out = os.path.join(tmp, "new_parent", "new_out")
-    p = masks_import(rows, out, "--label", "7", check=1)
+    p = masks_import(rows, out, check=1)
     assert "no sample could be imported" in p.stderr, p.stderr
     assert not os.path.exists(out) and not os.path.exists(os.path.dirname(out)), os.listdir(tmp)
     # An existing folder with a file of the user's: the file stays, nothing else is left.
     out = os.path.join(tmp, "user_folder")
     write(os.path.join(out, "notes.txt"), b"mine")
-    p = masks_import(rows + [{"id": "x", "image": "cup.png", "mask": "cup_labels2.png"}], out, "--label", "7", check=1)
+    p = masks_import(rows + [{"id": "x", "image": "cup.png", "mask": "cup_empty.png"}], out, check=1)
     assert sorted(os.listdir(out)) == ["notes.txt"], os.listdir(out)
     # A COCO import whose every annotation is bad.
     bad = os.path.join(tmp, "coco_bad", "instances.json")
