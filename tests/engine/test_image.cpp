@@ -241,6 +241,34 @@ TEST(jpeg_foreground_is_grey_at_least_128) {
     if (!r) CHECK(r.error().message.find("lossy") != std::string::npos);
 }
 
+// stb_image 2.27 writes past its Huffman arrays when a DHT table declares more than 256 codes (found by
+// tests/fuzz/fuzz_masks.cpp); the engine refuses such a file before stb reads it. The table here is a
+// valid JPEG's first DHT table with its 16 code counts set to 17 each (272 codes).
+TEST(jpeg_with_an_oversized_huffman_table_is_refused) {
+    auto jpg = jpeg_two_blocks(0, 255);
+    size_t dht = 0;
+    for (size_t i = 2; i + 1 < jpg.size(); ++i)
+        if (jpg[i] == 0xFF && jpg[i + 1] == 0xC4) {
+            dht = i;
+            break;
+        }
+    CHECK(dht > 0);
+    if (dht == 0) return;
+    // FF C4, 2 length bytes, 1 class/id byte, then the 16 counts.
+    for (size_t k = 0; k < 16; ++k) jpg[dht + 5 + k] = 17;
+    for (auto* f : {+[](const std::vector<uint8_t>& b) { return aff::image_decode_mask(b.data(), b.size()).has_value(); },
+                    +[](const std::vector<uint8_t>& b) { return aff::image_probe(b.data(), b.size()).has_value(); },
+                    +[](const std::vector<uint8_t>& b) { return aff::image_decode_rgb(b.data(), b.size()).has_value(); },
+                    +[](const std::vector<uint8_t>& b) { return aff::image_decode_heatmap(b.data(), b.size()).has_value(); }})
+        CHECK(!f(jpg));
+    auto m = aff::image_decode_mask(jpg.data(), jpg.size());
+    if (!m) {
+        CHECK(m.error().code == aff::errc::parse_error);
+        CHECK(m.error().message.find("Huffman table") != std::string::npos);
+        CHECK(m.error().message.find("272 codes") != std::string::npos);
+    }
+}
+
 TEST(broken_files_are_errors) {
     auto png = png_grey(4, 2, kLabels);
     png.resize(png.size() / 2);
