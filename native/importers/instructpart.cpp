@@ -322,8 +322,15 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
                 nlohmann::ordered_json extra;
                 extra["action"] = action;
                 extra["instructions"] = instructions;
-                extra["instruction_variant"] = variant;
-                if (variant != opt.instruction_variant) extra["instruction_variant_requested"] = opt.instruction_variant;
+                // The variant `instruction` really is (null: the entry has no instruction at all).
+                if (instructions.empty()) {
+                    extra["instruction_variant"] = nullptr;
+                    extra["instruction_variant_requested"] = opt.instruction_variant;
+                } else {
+                    extra["instruction_variant"] = variant;
+                    if (variant != opt.instruction_variant)
+                        extra["instruction_variant_requested"] = opt.instruction_variant;
+                }
                 s.extra_json = extra.dump();
                 status a = out.add(std::move(s), img.path);
                 if (!a) {

@@ -105,7 +105,8 @@ std::vector<csv_record> csv_parse(std::string_view text) {
 
 const char* const kKnown[] = {"id", "image", "mask", "instruction", "object", "part", "affordance", "split"};
 
-status read_csv(const std::string& path, std::string_view text, std::vector<row>& rows, import_report& rep) {
+status read_csv(const std::string& path, std::string_view text, std::vector<row>& rows, import_report& rep,
+                bool image_optional) {
     std::vector<csv_record> recs = csv_parse(text);
     if (recs.empty()) {
         error e = make_error(errc::missing_field, "empty file: expected the header id,image,mask,instruction[,object,part,affordance,split]");
@@ -133,7 +134,7 @@ status read_csv(const std::string& path, std::string_view text, std::vector<row>
         col[name] = k;
     }
     for (const char* need : {"id", "image", "mask", "instruction"})
-        if (!col.count(need)) {
+        if (!col.count(need) && !(image_optional && std::string_view(need) == "image")) {
             error e = make_error(errc::missing_field, std::string("the header has no '") + need +
                                                           "' column: expected id,image,mask,instruction[,object,part,affordance,split]");
             e.file = path;
@@ -247,7 +248,7 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
     std::fprintf(stderr, "  reading %s (%s)\n", path.c_str(), is_jsonl ? "JSONL" : "CSV");
     if (is_jsonl) {
         read_jsonl(path, *text, rows);
-    } else if (status s = read_csv(path, *text, rows, rep); !s) {
+    } else if (status s = read_csv(path, *text, rows, rep, opt.no_images); !s) {
         return s;
     }
 

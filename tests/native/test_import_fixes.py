@@ -247,6 +247,16 @@ def masks_import_without_images_for_eval():
             f.write(json.dumps({"id": s["id"], "masks": s["gt"]["masks"]}) + "\n")
     p = run("eval", "--data", out, "--pred", pred, "--json", "-", check=0)
     assert json.loads(p.stdout)["gIoU"] == 1.0, p.stdout
+    # A CSV without an image column.
+    csv = os.path.join(tmp, "noimg.csv")
+    with open(csv, "w") as f:
+        f.write("id,mask,instruction\nc1,cup_labels.png,hold it\n")
+    out = os.path.join(tmp, "m_noimg_csv")
+    run("import", "--from", "masks", "--src", MASKS, "--instructions", csv, "--out", out, "--no-images",
+        "--label", "2", check=0)
+    s = read_jsonl(os.path.join(out, "samples.jsonl"))[0]
+    assert s["id"] == "c1" and s["image"] == "" and (mask_of(s["gt"]["masks"][0]) == (LABELS == 2)).all(), s
+    assert json.load(open(os.path.join(out, "dataset.json")))["images"] == "none"
     # Without --no-images, a missing image says how to go on.
     p = masks_import([{"id": "b", "image": "gone.png", "mask": "cup_grey.png"}], os.path.join(tmp, "x_ni"), check=1)
     assert "--no-images" in p.stderr, p.stderr
