@@ -47,8 +47,12 @@ if [[ "$target" == "masks" ]]; then
     obj="$out/obj/$(basename "${src%.cpp}").o"
     newest=$(ls -t "$src" engine/include/aff/*.h | head -1)
     [[ "$src" == *stb_impl.cpp ]] && newest="$src"
-    if [[ ! -f "$obj" || "$newest" -nt "$obj" ]]; then
-      "$CXX" "${flags[@]}" -ffp-contract=off -c "$src" -o "$obj"
+    extra=()
+    # stb_image 2.27 calls memcpy(NULL, src, 0) for an empty first PNG IDAT chunk (legal PNG; harmless, but
+    # UBSan's nonnull-attribute check reports it): that one check is off for stb's own code only.
+    [[ "$src" == *stb_impl.cpp ]] && extra=(-fno-sanitize=nonnull-attribute)
+    if [[ ! -f "$obj" || "$newest" -nt "$obj" || "$0" -nt "$obj" ]]; then
+      "$CXX" "${flags[@]}" "${extra[@]}" -ffp-contract=off -c "$src" -o "$obj"
     fi
     objs+=("$obj")
   done
