@@ -186,6 +186,7 @@ def coco_polygons_match_pycocotools_hand_traces():
         assert int(mask_of(m[0]).sum()) == area, (sid, int(mask_of(m[0]).sum()))
     # Annotation 24 reaches x = 100 on a 10-wide image: pycocotools' rleFrPoly (coco_ref.poly_counts)
     # clips it, and so must the import.
+    assert "1_24" in S1, ("annotation 24 (a vertex at x = 100 on a 10-wide image) must be imported", sorted(S1))
     assert counts_of(S1["1_24"]["gt"]["masks"][0]) == ref.poly_counts([1, 1, 100, 1, 5, 7], 10, 10)
     assert S1["3_13"]["width"] == 12 and S1["3_13"]["height"] == 10
     assert S1["3_13"]["gt"]["masks"][0]["size"] == [10, 12]
