@@ -59,7 +59,8 @@ status jpeg_tables_check(const uint8_t* b, size_t n) {
                 for (size_t i = 1; i <= 16; ++i) total += q + i < n ? b[q + i] : 0;
                 if (total > 256)
                     return make_error(errc::parse_error, "cannot decode image: a JPEG Huffman table (byte " +
-                                                             std::to_string(q) + ") holds " + std::to_string(total) +
+                                                             std::to_string(q) + ") holds " +
+                                                             std::to_string(total) +
                                                              " codes, more than 256 (the file is corrupt)");
                 q += 17 + total;
             }
@@ -92,7 +93,8 @@ bool fill_mask(const P* px, int step, const mask_read_info& how, mask& m) {
     }
     // 16-bit files: the same level on the 16-bit scale (255 -> 65535 is a factor of 257); "> 0" stays
     // "> 0" so that labels 1, 2, ... count.
-    const uint32_t t = how.sixteen_bit && how.threshold > 1 ? uint32_t(how.threshold) * 257u : uint32_t(how.threshold);
+    const uint32_t t =
+        how.sixteen_bit && how.threshold > 1 ? uint32_t(how.threshold) * 257u : uint32_t(how.threshold);
     for (size_t i = 0; i < n; ++i) m.data()[i] = uint32_t(px[i * size_t(step)]) >= t ? 1 : 0;
     return true;
 }
@@ -117,11 +119,16 @@ image_format image_sniff(const uint8_t* b, size_t n) {
 
 const char* image_format_name(image_format f) {
     switch (f) {
-        case image_format::png: return "PNG";
-        case image_format::jpeg: return "JPEG";
-        case image_format::bmp: return "BMP";
-        case image_format::gif: return "GIF";
-        default: return "image";
+        case image_format::png:
+            return "PNG";
+        case image_format::jpeg:
+            return "JPEG";
+        case image_format::bmp:
+            return "BMP";
+        case image_format::gif:
+            return "GIF";
+        default:
+            return "image";
     }
 }
 
@@ -141,7 +148,8 @@ std::string mask_read_rule_text(const mask_read_info& info) {
     return s;
 }
 
-result<mask> image_decode_mask(const uint8_t* bytes, size_t size, const mask_read_rule& rule, mask_read_info* info) {
+result<mask> image_decode_mask(const uint8_t* bytes, size_t size, const mask_read_rule& rule,
+                               mask_read_info* info) {
     mask_read_info how;
     how.format = image_sniff(bytes, size);
     how.lossy = image_format_lossy(how.format);
@@ -154,24 +162,26 @@ result<mask> image_decode_mask(const uint8_t* bytes, size_t size, const mask_rea
     if (status s = jpeg_tables_check(bytes, size); !s) return s.error();
     if (!stbi_info_from_memory(bytes, int(size), &w, &h, &c)) return decode_error();
     if (rule.max_pixels > 0 && int64_t(w) * int64_t(h) > rule.max_pixels)
-        return make_error(errc::invalid_argument, "the mask image is " + std::to_string(w) + "x" + std::to_string(h) +
-                                                      ", more than the limit of " + std::to_string(rule.max_pixels) +
-                                                      " pixels");
+        return make_error(errc::invalid_argument, "the mask image is " + std::to_string(w) + "x" +
+                                                      std::to_string(h) + ", more than the limit of " +
+                                                      std::to_string(rule.max_pixels) + " pixels");
     how.channels = c;
     how.sixteen_bit = stbi_is_16_bit_from_memory(bytes, int(size)) != 0;
     const bool by_label = !rule.labels.empty();
     if (by_label) {
         if (how.lossy)
-            return make_error(errc::invalid_argument,
-                              std::string("label values cannot be read from a ") + image_format_name(how.format) +
-                                  " file: lossy compression changes them near every edge (save the label map as "
-                                  "PNG, or pass a threshold instead)");
+            return make_error(
+                errc::invalid_argument,
+                std::string("label values cannot be read from a ") + image_format_name(how.format) +
+                    " file: lossy compression changes them near every edge (save the label map as "
+                    "PNG, or pass a threshold instead)");
         const int top = how.sixteen_bit ? 65535 : 255;
         for (int v : rule.labels)
             if (v < 0 || v > top)
-                return make_error(errc::invalid_argument, "label value " + std::to_string(v) + " is outside 0.." +
-                                                              std::to_string(top) + " for this " +
-                                                              (how.sixteen_bit ? "16-bit" : "8-bit") + " file");
+                return make_error(errc::invalid_argument,
+                                  "label value " + std::to_string(v) + " is outside 0.." +
+                                      std::to_string(top) + " for this " +
+                                      (how.sixteen_bit ? "16-bit" : "8-bit") + " file");
         how.labels = rule.labels;
     } else {
         how.threshold = rule.threshold > 0 ? rule.threshold : how.lossy ? lossy_mask_threshold : 1;
@@ -179,8 +189,9 @@ result<mask> image_decode_mask(const uint8_t* bytes, size_t size, const mask_rea
     // Only now decode the pixels; labels need the file's own channels (to check R = G = B).
     const int want = by_label ? 0 : 1;
     int got = 0;
-    void* px = how.sixteen_bit ? static_cast<void*>(stbi_load_16_from_memory(bytes, int(size), &w, &h, &got, want))
-                               : static_cast<void*>(stbi_load_from_memory(bytes, int(size), &w, &h, &got, want));
+    void* px = how.sixteen_bit
+                   ? static_cast<void*>(stbi_load_16_from_memory(bytes, int(size), &w, &h, &got, want))
+                   : static_cast<void*>(stbi_load_from_memory(bytes, int(size), &w, &h, &got, want));
     if (!px) return decode_error();
     mask m(w, h);
     const bool grey = how.sixteen_bit ? fill_mask(static_cast<const stbi_us*>(px), want ? want : got, how, m)

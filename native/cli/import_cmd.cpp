@@ -28,8 +28,8 @@ struct import_cli_options {
     std::string out;
     bool copy_images = false, overwrite = false, quiet = false;
     int list = 20;
-    int label = -1;          // --label V (masks); -1: none
-    std::string labels;      // --labels name=value,... (masks)
+    int label = -1;      // --label V (masks); -1: none
+    std::string labels;  // --labels name=value,... (masks)
 };
 
 // --labels "grasp=1,contain=2" -> [("grasp", 1), ("contain", 2)]; "" and a message when malformed.
@@ -43,7 +43,8 @@ std::string parse_named_labels(const std::string& text, std::vector<std::pair<st
         if (eq == std::string::npos || eq == 0 || eq + 1 >= item.size())
             return "--labels: '" + item + "' is not name=value (e.g. --labels grasp=1,contain=2)";
         const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
-        if (value.find_first_not_of("0123456789") != std::string::npos || value.size() > 5 || std::stoi(value) > 65535)
+        if (value.find_first_not_of("0123456789") != std::string::npos || value.size() > 5 ||
+            std::stoi(value) > 65535)
             return "--labels: the value of '" + name + "' must be an integer 0..65535, got '" + value + "'";
         for (const auto& [n, v] : out)
             if (n == name) return "--labels: '" + name + "' is named twice";
@@ -57,16 +58,21 @@ void print_error(const error& e) { std::fprintf(stderr, "error: %s\n", error_str
 
 // How the images were placed, in words, for the summary.
 std::string images_line(const native::dataset_writer& w, bool no_images) {
-    if (no_images) return "images: none (--no-images): eval works on this dataset; segment, review and validate need the images";
+    if (no_images)
+        return "images: none (--no-images): eval works on this dataset; segment, review and validate need "
+               "the images";
     std::string s = "images: ";
     auto part = [&](int64_t n, const char* what) {
         if (n == 0) return;
         if (s.size() > 8) s += ", ";
         s += std::to_string(n) + " " + what;
     };
-    part(w.images_linked_relative(), "linked with relative links (move the source and the dataset together, or re-import with --copy)");
+    part(w.images_linked_relative(),
+         "linked with relative links (move the source and the dataset together, or re-import with --copy)");
     part(w.images_linked(), "linked with absolute links");
-    part(w.images_copied(), w.images_linked_relative() + w.images_linked() > 0 ? "copied (on another file system than the dataset)" : "copied");
+    part(w.images_copied(), w.images_linked_relative() + w.images_linked() > 0
+                                ? "copied (on another file system than the dataset)"
+                                : "copied");
     if (s.size() == 8) s += "none placed";
     return s;
 }
@@ -104,8 +110,9 @@ int run_import(const import_cli_options& o) {
     }
     for (const char* f : {"samples.jsonl", "dataset.json"})
         if (native::file_exists(native::path_join(o.out, f)) && !o.overwrite) {
-            std::fprintf(stderr, "error: %s: already holds a dataset (%s); choose another --out or pass --overwrite\n",
-                         o.out.c_str(), f);
+            std::fprintf(
+                stderr, "error: %s: already holds a dataset (%s); choose another --out or pass --overwrite\n",
+                o.out.c_str(), f);
             return 1;
         }
     if (o.from != "masks" && (o.label >= 0 || !o.labels.empty() || imp.no_images)) {
@@ -113,11 +120,15 @@ int run_import(const import_cli_options& o) {
         return 2;
     }
     if (imp.mask_rule.threshold > 0 && o.from != "masks" && o.from != "instructpart") {
-        std::fprintf(stderr, "error: --threshold is for the layouts that read mask images (masks, instructpart); agd20k has --heatmap-threshold\n");
+        std::fprintf(stderr,
+                     "error: --threshold is for the layouts that read mask images (masks, instructpart); "
+                     "agd20k has --heatmap-threshold\n");
         return 2;
     }
     if (o.label >= 0 && !o.labels.empty()) {
-        std::fprintf(stderr, "error: give --label V (one value, one sample per row) or --labels name=value,... (one sample per named value), not both\n");
+        std::fprintf(stderr,
+                     "error: give --label V (one value, one sample per row) or --labels name=value,... (one "
+                     "sample per named value), not both\n");
         return 2;
     }
     if (imp.no_images && o.copy_images) {
@@ -153,7 +164,8 @@ int run_import(const import_cli_options& o) {
         if (!s) {
             print_error(s.error());
             w.discard();
-            std::fprintf(stderr, "error: %s: --out cannot be written to; choose a folder you can write to\n", o.out.c_str());
+            std::fprintf(stderr, "error: %s: --out cannot be written to; choose a folder you can write to\n",
+                         o.out.c_str());
             return 1;
         }
     }
@@ -194,7 +206,8 @@ int run_import(const import_cli_options& o) {
                      imp.src.c_str(), (long long)rep.read, (long long)rep.skipped, (long long)rep.filtered,
                      rep.filtered > 0 && !imp.split.empty() ? ": check --split" : ": see the problems above");
         w.discard();
-        if (!native::dir_exists(o.out)) std::fprintf(stderr, "  (nothing was left behind: %s is removed again)\n", o.out.c_str());
+        if (!native::dir_exists(o.out))
+            std::fprintf(stderr, "  (nothing was left behind: %s is removed again)\n", o.out.c_str());
         return 1;
     }
     if (status s = w.finish(); !s) {
@@ -220,7 +233,8 @@ int run_import(const import_cli_options& o) {
     nlohmann::ordered_json rules = nlohmann::ordered_json::object();
     for (const auto& [rule, e] : rep.masks_read.by_rule) rules[rule] = e.files;
     r["mask_files"] = rules;
-    r["images"] = {{"linked_relative", w.images_linked_relative()}, {"linked_absolute", w.images_linked()},
+    r["images"] = {{"linked_relative", w.images_linked_relative()},
+                   {"linked_absolute", w.images_linked()},
                    {"copied", w.images_copied()}};
     if (status s = native::file_write_atomic(native::path_join(o.out, "import-report.json"), r.dump(2) + "\n"); !s) {
         print_error(s.error());
@@ -245,9 +259,11 @@ void import_register(CLI::App& app, int& exit_code) {
     c->add_option("--out", o->out, "Output dataset folder (created if missing)")->required();
     c->add_option("--split", o->imp.split,
                   "Keep only this split; records without one are labelled with it (coco, masks)");
-    c->add_flag("--copy,--copy-images", o->copy_images,
-                "Copy the images into OUT/images. Default: relative symbolic links when the source is on the same "
-                "file system as OUT (moving both together keeps them working), copies otherwise; the summary says which");
+    c->add_flag(
+        "--copy,--copy-images", o->copy_images,
+        "Copy the images into OUT/images. Default: relative symbolic links when the source is on the same "
+        "file system as OUT (moving both together keeps them working), copies otherwise; the summary says "
+        "which");
     c->add_flag("--overwrite", o->overwrite, "Replace a dataset already in --out");
     c->add_option("--images", o->imp.images, "coco: the images folder (default: next to the JSON, then images/ beside it)");
     c->add_option("--mapping", o->imp.mapping,
@@ -257,17 +273,20 @@ void import_register(CLI::App& app, int& exit_code) {
         ->check(CLI::Range(0, 5));
     c->add_option("--heatmap-threshold", o->imp.heatmap_threshold, "agd20k: GT heat map >= threshold is the mask (0-255)")
         ->check(CLI::Range(0, 255));
-    c->add_option("--threshold", o->imp.mask_rule.threshold,
-                  "masks, instructpart: mask image files are foreground where grey >= T (1-255). Default: any "
-                  "non-zero value for PNG/BMP/GIF label images (> 0), grey >= 128 for JPEG (lossy: noise around "
-                  "the edges); the report says which rule read which files")
+    c->add_option(
+         "--threshold", o->imp.mask_rule.threshold,
+         "masks, instructpart: mask image files are foreground where grey >= T (1-255). Default: any "
+         "non-zero value for PNG/BMP/GIF label images (> 0), grey >= 128 for JPEG (lossy: noise around "
+         "the edges); the report says which rule read which files")
         ->check(CLI::Range(1, 255));
-    c->add_option("--label", o->label,
-                  "masks: a label map holding several values: foreground is value V only (8- or 16-bit grey PNG)")
+    c->add_option(
+         "--label", o->label,
+         "masks: a label map holding several values: foreground is value V only (8- or 16-bit grey PNG)")
         ->check(CLI::Range(0, 65535));
-    c->add_option("--labels", o->labels,
-                  "masks: name=value,... (e.g. grasp=1,contain=2): one sample per named value of each row's label "
-                  "map, id ID/NAME, affordance NAME; values absent from a map are counted, not written");
+    c->add_option(
+        "--labels", o->labels,
+        "masks: name=value,... (e.g. grasp=1,contain=2): one sample per named value of each row's label "
+        "map, id ID/NAME, affordance NAME; values absent from a map are counted, not written");
     c->add_flag("--no-images", o->imp.no_images,
                 "masks: no image files (eval-only use): the size is the mask's, the sample's image is \"\"");
     c->add_flag("--umd-paper-sampling", o->imp.umd_paper_sampling, "umd: keep one frame in 30, as the paper's test split");

@@ -31,10 +31,12 @@ result<mask> load_png(const std::string& path, const mask_read_rule& rule = {}) 
 }
 
 // --threshold T / --label V of the commands that read a mask image.
-void add_rule_options(CLI::App* c, const std::shared_ptr<mask_read_rule>& rule, const std::shared_ptr<int>& label) {
-    c->add_option("--threshold", rule->threshold,
-                  "Foreground is grey >= T (1-255). Default: any non-zero value for PNG/BMP/GIF (label images), "
-                  "grey >= 128 for JPEG (lossy compression leaves noise around the edges)")
+void add_rule_options(CLI::App* c, const std::shared_ptr<mask_read_rule>& rule,
+                      const std::shared_ptr<int>& label) {
+    c->add_option(
+         "--threshold", rule->threshold,
+         "Foreground is grey >= T (1-255). Default: any non-zero value for PNG/BMP/GIF (label images), "
+         "grey >= 128 for JPEG (lossy compression leaves noise around the edges)")
         ->check(CLI::Range(1, 255));
     c->add_option("--label", *label, "A label map: foreground is value V only (8- or 16-bit grey)")
         ->check(CLI::Range(0, 65535));
@@ -68,7 +70,9 @@ void mask_register(CLI::App& app, int& exit_code) {
     auto uncompressed = std::make_shared<bool>(false);
     auto rule = std::make_shared<mask_read_rule>();
     auto label = std::make_shared<int>(-1);
-    CLI::App* to_rle = m->add_subcommand("to-rle", "Print a mask image as a COCO RLE object (PNG: any non-zero pixel is foreground; JPEG: grey >= 128)");
+    CLI::App* to_rle = m->add_subcommand(
+        "to-rle",
+        "Print a mask image as a COCO RLE object (PNG: any non-zero pixel is foreground; JPEG: grey >= 128)");
     to_rle->add_option("png", *png, "Mask image (PNG, or any format stb_image reads)")->required();
     add_rule_options(to_rle, rule, label);
     to_rle->add_flag("--uncompressed", *uncompressed, "Write counts as a list of integers instead of the compressed string");

@@ -17,11 +17,11 @@
 
 #include "aff/dataset.h"
 #include "aff/image.h"
-#include "io/mask_file.h"
 #include "aff/rle.h"
 #include "cli/commands.h"
 #include "importers/walk.h"
 #include "io/files.h"
+#include "io/mask_file.h"
 
 namespace aff::cli {
 

@@ -30,7 +30,7 @@ struct import_options {
     // masks: --labels name=value,...: every row becomes one sample per named value of its label map
     // (id "<id>/<name>", affordance <name>); values without a pixel in a row are left out and counted.
     std::vector<std::pair<std::string, int>> named_labels;
-    bool no_images = false;          // masks: no image files; the size comes from the mask (eval-only)
+    bool no_images = false;  // masks: no image files; the size comes from the mask (eval-only)
 };
 
 struct import_report {

@@ -17,8 +17,8 @@
 #include "aff/rle.h"
 #include "importers/importer.h"
 #include "importers/walk.h"
-#include "io/mask_file.h"
 #include "io/files.h"
+#include "io/mask_file.h"
 
 namespace aff::native {
 
@@ -103,12 +103,14 @@ bool entries_of(const nlohmann::json& doc, std::vector<const nlohmann::json*>& e
 }
 
 // The sample id of one part entry: {image_base}-{object}-{part}/{action or affordance}, spaces as '_'.
-std::string part_id(const std::string& image_base, const nlohmann::json& part, std::string* mask_base = nullptr) {
+std::string part_id(const std::string& image_base, const nlohmann::json& part,
+                    std::string* mask_base = nullptr) {
     auto str = [&](const char* key) {
         auto it = part.find(key);
         return it != part.end() && it->is_string() ? it->get<std::string>() : std::string();
     };
-    const std::string base = image_base + "-" + spaces_to_underscores(str("object")) + "-" + spaces_to_underscores(str("part"));
+    const std::string base =
+        image_base + "-" + spaces_to_underscores(str("object")) + "-" + spaces_to_underscores(str("part"));
     if (mask_base) *mask_base = base;
     const std::string action = str("action");
     return base + "/" + spaces_to_underscores(action.empty() ? str("affordance") : action);
@@ -368,10 +370,12 @@ status import_instructpart(const import_options& opt, dataset_writer& out, impor
             }
         }
         std::string list;
-        for (const auto& [sp, n] : per_split) list += (list.empty() ? "" : ", ") + sp + " " + std::to_string(n);
+        for (const auto& [sp, n] : per_split)
+            list += (list.empty() ? "" : ", ") + sp + " " + std::to_string(n);
         if (!per_split.empty())
-            rep.notes.push_back(opt.src + ": --split " + opt.split + " left out " + std::to_string(left_out.size()) +
-                                " part entries of other splits (" + list + "), counted as filtered");
+            rep.notes.push_back(opt.src + ": --split " + opt.split + " left out " +
+                                std::to_string(left_out.size()) + " part entries of other splits (" + list +
+                                "), counted as filtered");
     }
     if (repeats > 0) {
         std::string from;

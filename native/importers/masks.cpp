@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "aff/image.h"
-#include "io/mask_file.h"
 #include "aff/rle.h"
 #include "importers/importer.h"
 #include "importers/walk.h"
 #include "io/files.h"
+#include "io/mask_file.h"
 
 namespace aff::native {
 
@@ -292,7 +292,8 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
                 size = it->second;
             } else {
                 if (!file_exists(image_path)) {
-                    skip("image " + image_path + " not found (pass --no-images to import masks without images, for eval)");
+                    skip("image " + image_path +
+                         " not found (pass --no-images to import masks without images, for eval)");
                     continue;
                 }
                 result<extent> e = walk::probe_image_file(image_path);
@@ -315,11 +316,13 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
                 bad = "mask " + mp + " cannot be read: " + mk.error().message;
                 break;
             }
-            if (size.width == 0) size = extent{mk->width(), mk->height()};  // --no-images: the first mask's size
+            if (size.width == 0)
+                size = extent{mk->width(), mk->height()};  // --no-images: the first mask's size
             if (mk->width() != size.width || mk->height() != size.height) {
-                bad = "mask " + mp + " is " + std::to_string(mk->width()) + "x" + std::to_string(mk->height()) +
-                      (opt.no_images ? " but the row's first mask is " : " but image " + image_path + " is ") +
-                      std::to_string(size.width) + "x" + std::to_string(size.height);
+                bad =
+                    "mask " + mp + " is " + std::to_string(mk->width()) + "x" + std::to_string(mk->height()) +
+                    (opt.no_images ? " but the row's first mask is " : " but image " + image_path + " is ") +
+                    std::to_string(size.width) + "x" + std::to_string(size.height);
                 break;
             }
             mask_paths.push_back(mp);
@@ -373,8 +376,9 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
                     ++absent_labels;
                     continue;
                 }
-                bad = rule.labels.empty() ? "the mask has no foreground pixels"
-                                          : "the mask has no pixel of value " + std::to_string(rule.labels[0]);
+                bad = rule.labels.empty()
+                          ? "the mask has no foreground pixels"
+                          : "the mask has no pixel of value " + std::to_string(rule.labels[0]);
                 break;
             }
             if (status st = out.add(std::move(s), opt.no_images ? std::string() : image_path); !st) {
@@ -396,9 +400,10 @@ status import_masks(const import_options& opt, dataset_writer& out, import_repor
     if (named) {
         rep.count("label_values_absent", absent_labels);
         if (absent_labels > 0)
-            rep.notes.push_back(path + ": " + std::to_string(absent_labels) +
-                                " (row, --labels value) pair(s) have no pixel of that value in the row's masks: "
-                                "no sample for them");
+            rep.notes.push_back(
+                path + ": " + std::to_string(absent_labels) +
+                " (row, --labels value) pair(s) have no pixel of that value in the row's masks: "
+                "no sample for them");
     }
     return ok();
 }

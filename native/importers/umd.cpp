@@ -192,9 +192,10 @@ status import_umd(const import_options& opt, dataset_writer& out, import_report&
                 if (++distinct <= 8) values += (values.empty() ? "" : ", ") + std::to_string(k);
             }
         if (distinct > 8) values += ", ...";
-        rep.notes.push_back(opt.src + ": " + std::to_string(unknown_ids) + " frame(s) hold label values above 7 (" +
-                            std::to_string(distinct) + " distinct: " + values +
-                            "; not UMD affordance ids), ignored; first in " + first_unknown);
+        rep.notes.push_back(opt.src + ": " + std::to_string(unknown_ids) +
+                            " frame(s) hold label values above 7 (" + std::to_string(distinct) +
+                            " distinct: " + values + "; not UMD affordance ids), ignored; first in " +
+                            first_unknown);
     }
     rep.count("frames_with_unknown_labels", unknown_ids);
     return ok();

@@ -1,10 +1,10 @@
 #include "io/dataset_writer.h"
 
+#include <sys/stat.h>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <sys/stat.h>
 #include <nlohmann/json.hpp>
 
 #include "io/files.h"
@@ -58,9 +58,10 @@ status file_place(const std::string& source, const std::string& dest, bool link,
     if (link && relative) {
         // The link is resolved from the folder that holds it, so relative to that folder's real path.
         const fs::path folder = fs::weakly_canonical(fs::absolute(dest, ec).parent_path(), ec);
-        struct stat a {}, b {};
-        const bool same_fs = !ec && ::stat(target.c_str(), &a) == 0 && ::stat(folder.c_str(), &b) == 0 &&
-                             a.st_dev == b.st_dev;
+        struct stat a {
+        }, b{};
+        const bool same_fs =
+            !ec && ::stat(target.c_str(), &a) == 0 && ::stat(folder.c_str(), &b) == 0 && a.st_dev == b.st_dev;
         if (!same_fs) {
             link = false;  // another file system: copy
         } else {
@@ -70,7 +71,9 @@ status file_place(const std::string& source, const std::string& dest, bool link,
     }
     if (link) {
         fs::create_symlink(link_to, dest, ec);
-        if (ec) return fs_error(errc::io_error, dest, "cannot create the link (pass --copy on file systems without links)", ec);
+        if (ec)
+            return fs_error(errc::io_error, dest,
+                            "cannot create the link (pass --copy on file systems without links)", ec);
         if (how) *how = link_to.is_relative() ? placed::linked_relative : placed::linked;
     } else {
         fs::copy_file(target, dest, fs::copy_options::overwrite_existing, ec);
@@ -124,14 +127,16 @@ status dataset_writer::add(sample s, const std::string& source_image) {
         } else {
             const std::string images_dir = path_join(dir_, "images");
             if (used_names_.empty()) {
-                if (!dir_exists(images_dir)) created_.push_back(fs::absolute(images_dir, ec).lexically_normal().string());
+                if (!dir_exists(images_dir))
+                    created_.push_back(fs::absolute(images_dir, ec).lexically_normal().string());
                 if (status st = make_dirs(images_dir); !st) return st;
             }
             const std::string name = unique_name(fs::path(source_image).filename().string(), used_names_);
             const std::string dest = path_join(images_dir, name);
             const bool existed = fs::exists(fs::symlink_status(dest, ec));
             placed how = placed::linked;
-            if (status st = file_place(source_image, dest, opt_.link_images, opt_.relative_links, &how); !st) return st;
+            if (status st = file_place(source_image, dest, opt_.link_images, opt_.relative_links, &how); !st)
+                return st;
             if (!existed) created_.push_back(fs::absolute(dest, ec).lexically_normal().string());
             (how == placed::copied ? copied_ : how == placed::linked_relative ? linked_relative_ : linked_)++;
             used_names_.insert(name);
@@ -197,7 +202,9 @@ status dataset_writer::finish() {
     if (count_ > 0 && linked_ + linked_relative_ + copied_ == 0 && opt_.allow_no_image)
         m["images"] = "none";
     else
-        m["images"] = copied_ > 0 && linked_ + linked_relative_ > 0 ? "mixed" : copied_ > 0 || !opt_.link_images ? "copied" : "linked";
+        m["images"] = copied_ > 0 && linked_ + linked_relative_ > 0 ? "mixed"
+                      : copied_ > 0 || !opt_.link_images            ? "copied"
+                                                                    : "linked";
     if (linked_relative_ > 0) m["links"] = linked_ > 0 ? "relative and absolute" : "relative";
     if (status s = file_write_atomic(path_join(dir_, "dataset.json"), m.dump(2) + "\n"); !s) return s;
     if (opt_.progress) {

@@ -43,7 +43,8 @@ struct mask_file_tally {
             if (!e.lossy) continue;
             if (!out.empty()) out += "; ";
             out += std::to_string(e.files) + " mask file(s) (" + e.first + (e.files > 1 ? ", ..." : "") +
-                   ") read as " + rule + ": lossy compression leaves noise around the edges, so any non-zero "
+                   ") read as " + rule +
+                   ": lossy compression leaves noise around the edges, so any non-zero "
                    "value would be wrong (pass --threshold T to choose the level)";
         }
         return out;
@@ -57,7 +58,8 @@ inline result<mask> mask_file_read(const std::string& path, const mask_read_rule
     result<std::string> bytes = file_read(path);
     if (!bytes) return bytes.error();
     mask_read_info how;
-    result<mask> m = image_decode_mask(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(), rule, &how);
+    result<mask> m =
+        image_decode_mask(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(), rule, &how);
     if (!m) {
         error e = m.error();
         e.file = path;

@@ -58,8 +58,13 @@ std::vector<uint8_t> png_grey(int w, int h, const std::vector<int>& values, int 
         }
     }
     // zlib: header 78 01, one final stored block, Adler-32.
-    std::vector<uint8_t> z = {0x78, 0x01, 0x01, uint8_t(raw.size() & 0xFF), uint8_t(raw.size() >> 8),
-                              uint8_t(~raw.size() & 0xFF), uint8_t((~raw.size() >> 8) & 0xFF)};
+    std::vector<uint8_t> z = {0x78,
+                              0x01,
+                              0x01,
+                              uint8_t(raw.size() & 0xFF),
+                              uint8_t(raw.size() >> 8),
+                              uint8_t(~raw.size() & 0xFF),
+                              uint8_t((~raw.size() >> 8) & 0xFF)};
     z.insert(z.end(), raw.begin(), raw.end());
     uint32_t a = 1, b = 0;
     for (uint8_t v : raw) {
@@ -97,7 +102,8 @@ std::vector<uint8_t> bmp_grey(int w, int h, const std::vector<int>& values) {
     le(28, 24, 2);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x)
-            for (int c = 0; c < 3; ++c) b[54 + size_t(h - 1 - y) * row + x * 3 + c] = uint8_t(values[size_t(y) * w + x]);
+            for (int c = 0; c < 3; ++c)
+                b[54 + size_t(h - 1 - y) * row + x * 3 + c] = uint8_t(values[size_t(y) * w + x]);
     return b;
 }
 
@@ -256,10 +262,17 @@ TEST(jpeg_with_an_oversized_huffman_table_is_refused) {
     if (dht == 0) return;
     // FF C4, 2 length bytes, 1 class/id byte, then the 16 counts.
     for (size_t k = 0; k < 16; ++k) jpg[dht + 5 + k] = 17;
-    for (auto* f : {+[](const std::vector<uint8_t>& b) { return aff::image_decode_mask(b.data(), b.size()).has_value(); },
-                    +[](const std::vector<uint8_t>& b) { return aff::image_probe(b.data(), b.size()).has_value(); },
-                    +[](const std::vector<uint8_t>& b) { return aff::image_decode_rgb(b.data(), b.size()).has_value(); },
-                    +[](const std::vector<uint8_t>& b) { return aff::image_decode_heatmap(b.data(), b.size()).has_value(); }})
+    for (auto* f :
+         {+[](const std::vector<uint8_t>& b) {
+              return aff::image_decode_mask(b.data(), b.size()).has_value();
+          },
+          +[](const std::vector<uint8_t>& b) { return aff::image_probe(b.data(), b.size()).has_value(); },
+          +[](const std::vector<uint8_t>& b) {
+              return aff::image_decode_rgb(b.data(), b.size()).has_value();
+          },
+          +[](const std::vector<uint8_t>& b) {
+              return aff::image_decode_heatmap(b.data(), b.size()).has_value();
+          }})
         CHECK(!f(jpg));
     auto m = aff::image_decode_mask(jpg.data(), jpg.size());
     if (!m) {

@@ -82,8 +82,10 @@ void fuzz_image(uint8_t mode, const uint8_t* data, size_t size) {
     }
     FUZZ_CHECK(!how.lossy);
     for (size_t i = 0; i < n; ++i) {
-        if (mode == 0) FUZZ_CHECK(l->data()[i] == 1 - m->data()[i]);
-        else FUZZ_CHECK(l->data()[i] <= m->data()[i]);
+        if (mode == 0)
+            FUZZ_CHECK(l->data()[i] == 1 - m->data()[i]);
+        else
+            FUZZ_CHECK(l->data()[i] <= m->data()[i]);
     }
 }
 
@@ -134,13 +136,17 @@ void check_rle(const aff::rle& r) {
 void fuzz_rle(uint8_t mode, const uint8_t* data, size_t size) {
     const std::string_view text(reinterpret_cast<const char*>(data), size);
     aff::result<aff::rle> r = aff::rle_parse_json(text);
-    if (r) check_rle(*r);
-    else check_error(r.error());
+    if (r)
+        check_rle(*r);
+    else
+        check_error(r.error());
     // The same bytes as a compressed counts string of a small size picked by `mode`.
     const int h = 1 + (mode & 0x0F), w = 1 + (mode >> 4);
     aff::result<aff::rle> s = aff::rle_from_string(text, h, w);
-    if (s) check_rle(*s);
-    else check_error(s.error());
+    if (s)
+        check_rle(*s);
+    else
+        check_error(s.error());
 }
 
 }  // namespace
@@ -150,8 +156,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     const uint8_t which = data[0] % 3, mode = data[1];
     data += 2;
     size -= 2;
-    if (which == 0) fuzz_image(mode, data, size);
-    else if (which == 1) fuzz_mat(data, size);
-    else fuzz_rle(mode, data, size);
+    if (which == 0)
+        fuzz_image(mode, data, size);
+    else if (which == 1)
+        fuzz_mat(data, size);
+    else
+        fuzz_rle(mode, data, size);
     return 0;
 }

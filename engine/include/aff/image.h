@@ -55,7 +55,9 @@ result<extent> image_probe(const uint8_t* bytes, size_t size);
 enum class image_format { unknown, png, jpeg, bmp, gif, other };
 image_format image_sniff(const uint8_t* bytes, size_t size);
 const char* image_format_name(image_format f);  // "PNG", "JPEG", "BMP", "GIF", "image"
-inline bool image_format_lossy(image_format f) { return f == image_format::jpeg; }
+inline bool image_format_lossy(image_format f) {
+    return f == image_format::jpeg;
+}
 
 // The midpoint of background 0 and foreground 255: JPEG noise stays far from it on both sides.
 inline constexpr int lossy_mask_threshold = 128;
