@@ -16,7 +16,7 @@ for a in "$@"; do
 done
 
 # Native build: compiler, CMake, Ninja, header-only libraries, CLI11.
-pkgs=(g++ cmake ninja-build pkg-config nlohmann-json3-dev libstb-dev libcli11-dev)
+pkgs=(g++ cmake ninja-build pkg-config nlohmann-json3-dev libstb-dev libcli11-dev ccache)
 # Benchmark baseline (numpy) and test helpers (Debian's python3 for generators and the baseline).
 pkgs+=(python3 python3-numpy)
 # The UMD importer test writes .mat files with scipy.io.savemat (an independent MAT-file writer).
