@@ -40,3 +40,5 @@ endif()
 if(EMSCRIPTEN)
   target_compile_options(aff_engine PUBLIC -msimd128)
 endif()
+# The reasoner's portable parts: safetensors headers / shard index, Qwen2.5-VL config.json.
+target_sources(aff_engine PRIVATE src/safetensors.cpp src/qwen_config.cpp)

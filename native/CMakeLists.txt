@@ -50,6 +50,22 @@ target_sources(aff_native PRIVATE cli/stats_cmd.cpp)
 add_subdirectory(review)
 add_subdirectory(net)
 
+# The local reasoner (Qwen2.5-VL on libtorch, cmake/torch.cmake): only reasoner/qwen_model.cpp includes
+# torch; without libtorch a stub says how to enable it. `affordance model ...` (tasks/model.cpp).
+include(${CMAKE_SOURCE_DIR}/cmake/torch.cmake)
+if(AFF_HAVE_TORCH)
+  add_library(aff_reasoner STATIC reasoner/qwen_model.cpp)
+  target_include_directories(aff_reasoner SYSTEM PRIVATE ${TORCH_INCLUDE_DIRS})
+  separate_arguments(aff_torch_flags UNIX_COMMAND "${TORCH_CXX_FLAGS}")
+  target_compile_options(aff_reasoner PRIVATE ${aff_torch_flags} -Wall -Wextra -Wno-unused-parameter)
+  target_link_libraries(aff_reasoner PRIVATE ${TORCH_LIBRARIES})
+  target_compile_definitions(aff_reasoner PUBLIC AFF_HAVE_TORCH=1)
+else()
+  add_library(aff_reasoner STATIC reasoner/qwen_model_stub.cpp)
+endif()
+target_include_directories(aff_reasoner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(aff_reasoner PUBLIC aff_engine)
+
 add_executable(affordance cli/main.cpp)
 target_link_libraries(affordance PRIVATE aff_review aff_net aff_native)
 target_include_directories(affordance SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
