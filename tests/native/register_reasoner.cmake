@@ -1,0 +1,14 @@
+# The reasoner (issue 12), ref side: the NumPy reference of Qwen2.5-VL and the checkpoint generator
+# checked against closed forms, brute force and torch's own operators (tests/reasoner/test_qwen_ref.py);
+# `affordance model forward|generate` against that reference on tiny checkpoints written into the build
+# tree (test_reasoner.py; it skips, saying why, when the CLI was built without libtorch).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME reasoner_reference
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_SOURCE_DIR}/tests/reasoner/test_qwen_ref.py ${CMAKE_SOURCE_DIR}
+                   ${CMAKE_CURRENT_BINARY_DIR}/reasoner_reference_tmp)
+  set_tests_properties(reasoner_reference PROPERTIES LABELS unit TIMEOUT 300)
+  add_test(NAME reasoner_parity
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_reasoner.py $<TARGET_FILE:affordance>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reasoner_parity_tmp)
+  set_tests_properties(reasoner_parity PROPERTIES LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()

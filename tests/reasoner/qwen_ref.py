@@ -1,0 +1,582 @@
+#!/usr/bin/env python3
+"""An independent NumPy reference of Qwen2.5-VL's forward pass, for the C++ parity tests.
+
+    python3 tests/reasoner/qwen_ref.py --model DIR --ids ids.json [--image IMG] --out logits.npy
+    python3 tests/reasoner/qwen_ref.py --model DIR --ids ids.json [--image IMG] --generate N [--gen-out g.json]
+
+Needs Debian's python3 with python3-numpy and python3-pil only. It is a transcription, written for this
+project and reviewed step by step against Hugging Face transformers' code (the class or function each
+part follows is named in its docstring):
+- src/transformers/models/qwen2_vl/image_processing_qwen2_vl.py (smart_resize, Qwen2VLImageProcessor.
+  _preprocess), with transformers' image_transforms.rescale / normalize and PIL's resize;
+- src/transformers/models/qwen2_5_vl/modeling_qwen2_5_vl.py (stored version 00b676f8, v4.55-era):
+  Qwen2_5_VisionPatchEmbed, Qwen2_5_VisionRotaryEmbedding, rot_pos_emb, get_window_index,
+  Qwen2_5_VisionTransformerPretrainedModel.forward, Qwen2_5_VLVisionBlock / Qwen2_5_VLVisionAttention,
+  Qwen2RMSNorm, Qwen2_5_VLMLP, Qwen2_5_VLPatchMerger, Qwen2_5_VLModel.get_rope_index and forward (the
+  masked scatter of the image features, the decode-time rope deltas), Qwen2_5_VLRotaryEmbedding,
+  apply_multimodal_rotary_pos_emb, Qwen2_5_VLAttention with eager_attention_forward, Qwen2MLP,
+  Qwen2_5_VLDecoderLayer, Qwen2_5_VLTextModel, and the lm_head of Qwen2_5_VLForConditionalGeneration.
+
+Precision: the image processor's output is float32 exactly as the HF processor computes it (float64
+rescale, then float32 normalise). Everything after it runs in float64, from the checkpoint's values
+(F32, or BF16/F16 widened exactly). Where HF computes a rotary angle in float32 (inv_freq and the
+position x inv_freq product, both the vision and the text rotary), we round it to float32 the same way,
+since at positions of a few hundred that rounding (~1e-5 rad) is what a float32 implementation sees; the
+cos/sin of those angles are float64. A float32 implementation should agree with these logits to about
+1e-5; the tests allow 1e-4.
+
+The input ids come from a file (as `affordance model forward --ids-out` writes them: {"ids": [...]} or
+a bare list; a list of lists is a left-padded batch whose padding is the pad id of generation_config.json
+and whose rows are compared as a batch); the image-pad run must have exactly grid_t*grid_h*grid_w/4 ids.
+Logits are written as float32 .npy, [sequence, vocab] (a batch: [batch, sequence, vocab]).
+"""
+import argparse
+import json
+import math
+import os
+import struct
+import sys
+
+import numpy as np
+
+F64 = np.float64
+
+# ---------------------------------------------------------------------------------------------------------
+# Checkpoint reading (safetensors: 8-byte LE header length, JSON header, little-endian C-order data)
+
+
+def _widen(raw, dtype, shape):
+    if dtype == "F32":
+        a = np.frombuffer(raw, dtype="<f4")
+    elif dtype == "BF16":  # bfloat16 is the top half of a float32: widen by a 16-bit shift, exactly
+        a = (np.frombuffer(raw, dtype="<u2").astype(np.uint32) << 16).view(np.float32)
+    elif dtype == "F16":
+        a = np.frombuffer(raw, dtype="<f2")
+    elif dtype == "F64":
+        a = np.frombuffer(raw, dtype="<f8")
+    else:
+        raise ValueError(f"unsupported tensor dtype {dtype}")
+    return a.astype(F64).reshape(shape)
+
+
+def read_safetensors(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    (n,) = struct.unpack("<Q", data[:8])
+    header = json.loads(data[8:8 + n].decode("utf-8"))
+    base = 8 + n
+    out = {}
+    for name, info in header.items():
+        if name == "__metadata__":
+            continue
+        b, e = info["data_offsets"]
+        out[name] = _widen(data[base + b:base + e], info["dtype"], info["shape"])
+    return out
+
+
+def normalise_name(name):
+    """transformers >= 4.52 names -> hub names (ref: Qwen2_5_VLForConditionalGeneration.
+    _checkpoint_conversion_mapping, read in reverse)."""
+    if name.startswith("model.visual."):
+        return name[len("model."):]
+    if name.startswith("model.language_model."):
+        return "model." + name[len("model.language_model."):]
+    return name
+
+
+def load_checkpoint(model_dir):
+    """(config dict with the text keys at the top, vision config dict, weights {hub name: float64 array},
+    preprocessor config, generation config)."""
+    with open(os.path.join(model_dir, "config.json")) as f:
+        cfg = json.load(f)
+    text = dict(cfg)
+    if "text_config" in cfg:  # transformers >= 4.53 nests the text keys
+        text.update(cfg["text_config"])
+    index = os.path.join(model_dir, "model.safetensors.index.json")
+    weights = {}
+    if os.path.exists(index):
+        with open(index) as f:
+            files = sorted(set(json.load(f)["weight_map"].values()))
+    else:
+        files = ["model.safetensors"]
+    for fn in files:
+        for k, v in read_safetensors(os.path.join(model_dir, fn)).items():
+            weights[normalise_name(k)] = v
+    with open(os.path.join(model_dir, "preprocessor_config.json")) as f:
+        pp = json.load(f)
+    gen = {}
+    gp = os.path.join(model_dir, "generation_config.json")
+    if os.path.exists(gp):
+        with open(gp) as f:
+            gen = json.load(f)
+    return text, cfg["vision_config"], weights, pp, gen
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Image processor (image_processing_qwen2_vl.py)
+
+
+def smart_resize(height, width, factor=28, min_pixels=56 * 56, max_pixels=14 * 14 * 4 * 1280):
+    """smart_resize: round each side to a multiple of factor (Python's round: half to even), then scale
+    down (floor) above max_pixels or up (ceil) below min_pixels, keeping the aspect ratio."""
+    if height < factor or width < factor:
+        raise ValueError(f"height {height} or width {width} is smaller than the factor {factor}")
+    if max(height, width) / min(height, width) > 200:
+        raise ValueError(f"aspect ratio {max(height, width) / min(height, width)} is above 200")
+    h_bar = round(height / factor) * factor
+    w_bar = round(width / factor) * factor
+    if h_bar * w_bar > max_pixels:
+        beta = math.sqrt((height * width) / max_pixels)
+        h_bar = math.floor(height / beta / factor) * factor
+        w_bar = math.floor(width / beta / factor) * factor
+    elif h_bar * w_bar < min_pixels:
+        beta = math.sqrt(min_pixels / (height * width))
+        h_bar = math.ceil(height * beta / factor) * factor
+        w_bar = math.ceil(width * beta / factor) * factor
+    return h_bar, w_bar
+
+
+def process_image(path, pp):
+    """Qwen2VLImageProcessor._preprocess for one still image: RGB, PIL resize (resample from the config,
+    BICUBIC = 3) to smart_resize's size, rescale (float64 multiply, then float32), normalise in float32,
+    CHW, repeat to temporal_patch_size frames, and flatten to rows (t, h-block, w-block, h-in, w-in) x
+    columns (c, t, py, px). Returns (pixel_values float32 [N, C*T*P*P], (grid_t, grid_h, grid_w))."""
+    from PIL import Image
+    img = Image.open(path)
+    img.load()
+    if img.mode != "RGB":
+        img = img.convert("RGB")  # our test images are RGB or grey (no alpha: HF composites alpha on white)
+    patch = pp.get("patch_size", 14)
+    merge = pp.get("merge_size", 2)
+    tps = pp.get("temporal_patch_size", 2)
+    size = pp.get("size") or {}
+    min_pixels = pp.get("min_pixels", size.get("shortest_edge", 56 * 56))
+    max_pixels = pp.get("max_pixels", size.get("longest_edge", 28 * 28 * 1280))
+    w, h = img.size
+    rh, rw = smart_resize(h, w, factor=patch * merge, min_pixels=min_pixels, max_pixels=max_pixels)
+    if (rw, rh) != (w, h):
+        img = img.resize((rw, rh), resample=pp.get("resample", 3))
+    x = np.asarray(img, dtype=np.uint8)  # HWC
+    scale = pp.get("rescale_factor", 1 / 255)
+    x = (x.astype(np.float64) * scale).astype(np.float32)  # image_transforms.rescale
+    mean = np.asarray(pp.get("image_mean", [0.48145466, 0.4578275, 0.40821073]), dtype=np.float32)
+    std = np.asarray(pp.get("image_std", [0.26862954, 0.26130258, 0.27577711]), dtype=np.float32)
+    x = (x - mean) / std  # image_transforms.normalize, in the image's float32
+    x = x.transpose(2, 0, 1)  # CHW
+    frames = np.broadcast_to(x[None], (tps,) + x.shape)  # one image repeated to temporal_patch_size frames
+    c = x.shape[0]
+    gt, gh, gw = frames.shape[0] // tps, rh // patch, rw // patch
+    p = frames.reshape(gt, tps, c, gh // merge, merge, patch, gw // merge, merge, patch)
+    p = p.transpose(0, 3, 6, 4, 7, 2, 1, 5, 8).reshape(gt * gh * gw, c * tps * patch * patch)
+    return np.ascontiguousarray(p, dtype=np.float32), (gt, gh, gw)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Shared pieces
+
+
+def rms_norm(x, w, eps):
+    """Qwen2RMSNorm: x * rsqrt(mean(x^2) + eps), times the weight."""
+    return w * (x / np.sqrt(np.mean(x * x, axis=-1, keepdims=True) + eps))
+
+
+def silu(x):
+    return x / (1.0 + np.exp(-x))
+
+
+def gelu_erf(x):
+    """nn.GELU() (approximate='none'): x/2 (1 + erf(x/sqrt 2))."""
+    erf = np.vectorize(math.erf, otypes=[F64])
+    return 0.5 * x * (1.0 + erf(x / math.sqrt(2.0)))
+
+
+def linear(x, w, b=None):
+    y = x @ w.T
+    return y if b is None else y + b
+
+
+def rotate_half(x):
+    h = x.shape[-1] // 2
+    return np.concatenate([-x[..., h:], x[..., :h]], axis=-1)
+
+
+def softmax(x):
+    m = np.max(x, axis=-1, keepdims=True)
+    e = np.exp(x - m)
+    return e / np.sum(e, axis=-1, keepdims=True)
+
+
+def inv_freq_f32(dim, theta):
+    """1 / theta^(arange(0, dim, 2) / dim), computed in float32 as torch does for the inv_freq buffers
+    (Qwen2_5_VisionRotaryEmbedding; the default rope init of Qwen2_5_VLRotaryEmbedding)."""
+    exps = np.arange(0, dim, 2, dtype=np.float32) / np.float32(dim)
+    return (np.float32(1.0) / (np.float32(theta) ** exps)).astype(np.float32)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Vision tower (Qwen2_5_VisionTransformerPretrainedModel)
+
+
+def rot_pos_ids(grid_thw, merge):
+    """rot_pos_emb's position ids: per patch (hpos, wpos), in the (h/2, w/2, 2, 2) merge order, repeated
+    over t. Returns int [N, 2]."""
+    out = []
+    for t, h, w in grid_thw:
+        hpos = np.repeat(np.arange(h)[:, None], w, axis=1)
+        hpos = hpos.reshape(h // merge, merge, w // merge, merge).transpose(0, 2, 1, 3).reshape(-1)
+        wpos = np.repeat(np.arange(w)[None, :], h, axis=0)
+        wpos = wpos.reshape(h // merge, merge, w // merge, merge).transpose(0, 2, 1, 3).reshape(-1)
+        out.append(np.tile(np.stack([hpos, wpos], axis=-1), (t, 1)))
+    return np.concatenate(out, axis=0)
+
+
+def vision_rotary(grid_thw, merge, head_dim):
+    """rot_pos_emb: Qwen2_5_VisionRotaryEmbedding(head_dim // 2) indexed by (hpos, wpos), flattened:
+    [N, head_dim/2] angles, float32 as torch computes them (outer(seq, inv_freq) in float32)."""
+    inv = inv_freq_f32(head_dim // 2, 10000.0)
+    ids = rot_pos_ids(grid_thw, merge)
+    max_grid = max(max(h, w) for _, h, w in grid_thw)
+    table = (np.arange(max_grid, dtype=np.float32)[:, None] * inv[None, :]).astype(np.float32)
+    return table[ids].reshape(ids.shape[0], -1)
+
+
+def get_window_index(grid_thw, window_size, merge, patch):
+    """get_window_index: merged tokens grouped into windows of (window_size / merge / patch)^2, the merged
+    grid padded with -100 up to the next multiple (a whole empty window when it already is one), windows
+    read row-major, pads dropped. Returns (window_index int array, cu_window_seqlens list, before
+    unique_consecutive)."""
+    ws = window_size // merge // patch
+    window_index, cu, base = [], [0], 0
+    for t, h, w in grid_thw:
+        lh, lw = h // merge, w // merge
+        index = np.arange(t * lh * lw).reshape(t, lh, lw)
+        pad_h, pad_w = ws - lh % ws, ws - lw % ws
+        nh, nw = (lh + pad_h) // ws, (lw + pad_w) // ws
+        padded = np.full((t, lh + pad_h, lw + pad_w), -100, dtype=np.int64)
+        padded[:, :lh, :lw] = index
+        padded = padded.reshape(t, nh, ws, nw, ws).transpose(0, 1, 3, 2, 4).reshape(t, nh * nw, ws, ws)
+        seqlens = (padded != -100).sum(axis=(2, 3)).reshape(-1)
+        flat = padded.reshape(-1)
+        window_index.append(flat[flat != -100] + base)
+        cu.extend((np.cumsum(seqlens) * merge * merge + cu[-1]).tolist())
+        base += t * lh * lw
+    return np.concatenate(window_index), cu
+
+
+def unique_consecutive(xs):
+    out = []
+    for x in xs:
+        if not out or out[-1] != x:
+            out.append(x)
+    return out
+
+
+def vision_attention(x, W, p, heads, cu, cos, sin):
+    """Qwen2_5_VLVisionAttention with eager attention: fused qkv (bias), the 2-D rotary (q, k), attention
+    within each [cu[i], cu[i+1]) segment, non-causal, scale head_dim^-0.5, then proj (bias)."""
+    n, d = x.shape
+    hd = d // heads
+    qkv = linear(x, W[p + "qkv.weight"], W[p + "qkv.bias"]).reshape(n, 3, heads, hd).transpose(1, 0, 2, 3)
+    q, k, v = qkv[0], qkv[1], qkv[2]  # [n, heads, hd]
+    c, s = cos[:, None, :], sin[:, None, :]
+    q = q * c + rotate_half(q) * s
+    k = k * c + rotate_half(k) * s
+    out = np.empty_like(q)
+    for a, b in zip(cu[:-1], cu[1:]):
+        qs, ks, vs = (t[a:b].transpose(1, 0, 2) for t in (q, k, v))  # [heads, len, hd]
+        w = softmax(qs @ ks.transpose(0, 2, 1) * hd ** -0.5)
+        out[a:b] = (w @ vs).transpose(1, 0, 2)
+    return linear(out.reshape(n, d), W[p + "proj.weight"], W[p + "proj.bias"])
+
+
+def vision_forward(W, vc, pixel_values, grid_thw):
+    """Qwen2_5_VisionTransformerPretrainedModel.forward: patch embed, window reorder (in merge units of
+    4 rows), blocks (full attention per image on fullatt_block_indexes, window attention elsewhere),
+    merger, un-permute. Returns [N/4, out_hidden]."""
+    hv, heads = vc["hidden_size"], vc["num_heads"]
+    merge, patch = vc.get("spatial_merge_size", 2), vc.get("patch_size", 14)
+    unit = merge * merge
+    hd = hv // heads
+    # Qwen2_5_VisionPatchEmbed: Conv3d with kernel = stride = (T, P, P) over one patch = a matmul with the
+    # flattened kernel (its (c, t, py, px) order is the processor's column order)
+    wpe = W["visual.patch_embed.proj.weight"]
+    x = pixel_values.astype(F64) @ wpe.reshape(wpe.shape[0], -1).T
+    rot = vision_rotary(grid_thw, merge, hd)
+    window_index, cu_window = get_window_index(grid_thw, vc.get("window_size", 112), merge, patch)
+    cu_window = unique_consecutive(cu_window)
+    n = x.shape[0]
+    x = x.reshape(n // unit, unit, -1)[window_index].reshape(n, -1)
+    rot = rot.reshape(n // unit, unit, -1)[window_index].reshape(n, -1)
+    emb = np.concatenate([rot, rot], axis=-1).astype(F64)
+    cos, sin = np.cos(emb), np.sin(emb)
+    cu_full = [0]
+    for t, h, w in grid_thw:
+        for _ in range(t):
+            cu_full.append(cu_full[-1] + h * w)
+    full = set(vc.get("fullatt_block_indexes", []))
+    for j in range(vc["depth"]):
+        p = f"visual.blocks.{j}."
+        cu = cu_full if j in full else cu_window
+        x = x + vision_attention(rms_norm(x, W[p + "norm1.weight"], 1e-6), W, p + "attn.", heads, cu, cos, sin)
+        hn = rms_norm(x, W[p + "norm2.weight"], 1e-6)
+        m = p + "mlp."
+        x = x + linear(silu(linear(hn, W[m + "gate_proj.weight"], W[m + "gate_proj.bias"]))
+                       * linear(hn, W[m + "up_proj.weight"], W[m + "up_proj.bias"]),
+                       W[m + "down_proj.weight"], W[m + "down_proj.bias"])
+    # Qwen2_5_VLPatchMerger: ln_q, 4 consecutive rows concatenated, Linear -> GELU(erf) -> Linear
+    x = rms_norm(x, W["visual.merger.ln_q.weight"], 1e-6).reshape(n // unit, unit * hv)
+    x = linear(gelu_erf(linear(x, W["visual.merger.mlp.0.weight"], W["visual.merger.mlp.0.bias"])),
+               W["visual.merger.mlp.2.weight"], W["visual.merger.mlp.2.bias"])
+    return x[np.argsort(window_index, kind="stable")]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Text decoder
+
+
+def get_rope_index(ids, grid_thw, cfg, vc, attention_mask=None):
+    """Qwen2_5_VLModel.get_rope_index for still images: per sequence, over the tokens whose mask is 1,
+    text runs count up on all three axes; an image (t, h, w) after a text run gets t-axis 0 (images have
+    second_per_grid_t 0), h-axis row, w-axis column (merged grid), all offset by the text's end; the next
+    text starts at the maximum so far + 1. Masked positions keep 1. ids: int [B, L]. Returns
+    (positions int [3, B, L], deltas int [B])."""
+    ids = np.asarray(ids)
+    B, L = ids.shape
+    mask = np.ones_like(ids) if attention_mask is None else np.asarray(attention_mask)
+    merge = vc.get("spatial_merge_size", 2)
+    img_id, vid_id, vs_id = cfg["image_token_id"], cfg["video_token_id"], cfg["vision_start_token_id"]
+    tps = vc.get("tokens_per_second", 2)
+    if grid_thw is None or len(grid_thw) == 0:  # the text-only branch
+        pos = np.cumsum(mask, axis=-1) - 1
+        pos = np.where(mask == 0, 1, pos)
+        pos3 = np.broadcast_to(pos[None], (3, B, L)).copy()
+        deltas = pos.max(axis=-1) + 1 - L
+        return pos3, deltas
+    positions = np.ones((3, B, L), dtype=np.int64)
+    deltas = []
+    image_index = 0
+    for i in range(B):
+        toks = ids[i][mask[i] == 1].tolist()
+        starts = [j for j, t in enumerate(toks) if t == vs_id]
+        image_nums = sum(1 for j in starts if j + 1 < len(toks) and toks[j + 1] == img_id)
+        video_nums = sum(1 for j in starts if j + 1 < len(toks) and toks[j + 1] == vid_id)
+        if video_nums:
+            raise ValueError("videos are not supported by this reference")
+        parts, st = [], 0
+        for _ in range(image_nums):
+            ed = toks.index(img_id, st)
+            t, h, w = grid_thw[image_index]
+            image_index += 1
+            lt, lh, lw = t, h // merge, w // merge
+            text_len = ed - st
+            st_idx = parts[-1].max() + 1 if parts else 0
+            parts.append(np.broadcast_to(np.arange(text_len)[None], (3, text_len)) + st_idx)
+            t_index = (np.repeat(np.arange(lt), lh * lw) * 0 * tps).astype(np.int64)  # second_per_grid_t = 0
+            h_index = np.tile(np.repeat(np.arange(lh), lw), lt)
+            w_index = np.tile(np.arange(lw), lt * lh)
+            parts.append(np.stack([t_index, h_index, w_index]) + text_len + st_idx)
+            st = ed + lt * lh * lw
+        if st < len(toks):
+            st_idx = parts[-1].max() + 1 if parts else 0
+            text_len = len(toks) - st
+            parts.append(np.broadcast_to(np.arange(text_len)[None], (3, text_len)) + st_idx)
+        llm = np.concatenate(parts, axis=1)
+        positions[:, i, mask[i] == 1] = llm
+        deltas.append(int(llm.max()) + 1 - L)
+    return positions, np.asarray(deltas, dtype=np.int64)
+
+
+def text_rotary(positions, head_dim, theta):
+    """Qwen2_5_VLRotaryEmbedding: angles inv_freq x position per axis in float32 (autocast off), then
+    cat(freqs, freqs); returns float64 (cos, sin) [3, B, L, head_dim]."""
+    inv = inv_freq_f32(head_dim, theta)
+    freqs = (positions.astype(np.float32)[..., None] * inv).astype(np.float32)
+    emb = np.concatenate([freqs, freqs], axis=-1).astype(F64)
+    return np.cos(emb), np.sin(emb)
+
+
+def mrope_select(cs, mrope_section):
+    """apply_multimodal_rotary_pos_emb's selection: split the last dim by mrope_section * 2, chunk i
+    from axis i % 3. [3, B, L, D] -> [B, L, D]."""
+    sec = list(mrope_section) * 2
+    chunks, a = [], 0
+    for i, n in enumerate(sec):
+        chunks.append(cs[i % 3, ..., a:a + n])
+        a += n
+    return np.concatenate(chunks, axis=-1)
+
+
+def text_forward(W, cfg, embeds, positions, attention_mask):
+    """Qwen2_5_VLTextModel.forward + lm_head, eager attention: embeds [B, L, H], positions [3, B, L],
+    attention_mask [B, L] (1 = token). Causal mask plus key padding; rows of padding positions attend
+    to nothing real and their logits are unspecified. Returns logits [B, L, V]."""
+    B, L, H = embeds.shape
+    nh, nkv = cfg["num_attention_heads"], cfg["num_key_value_heads"]
+    hd = H // nh
+    eps = cfg.get("rms_norm_eps", 1e-6)
+    rs = cfg.get("rope_scaling") or {}
+    section = rs.get("mrope_section")
+    cos, sin = text_rotary(positions, hd, cfg.get("rope_theta", 10000.0))
+    cos, sin = mrope_select(cos, section), mrope_select(sin, section)  # [B, L, hd]
+    cos, sin = cos[:, None], sin[:, None]  # [B, 1, L, hd]
+    causal = np.tril(np.ones((L, L), dtype=bool))
+    allowed = causal[None] & (np.asarray(attention_mask)[:, None, :] == 1)  # [B, Lq, Lk]
+    bias = np.where(allowed, 0.0, np.finfo(F64).min)[:, None]  # [B, 1, L, L], finite like HF's min value
+    x = embeds.astype(F64)
+    for i in range(cfg["num_hidden_layers"]):
+        p = f"model.layers.{i}."
+        hn = rms_norm(x, W[p + "input_layernorm.weight"], eps)
+        a = p + "self_attn."
+        q = linear(hn, W[a + "q_proj.weight"], W[a + "q_proj.bias"]).reshape(B, L, nh, hd).transpose(0, 2, 1, 3)
+        k = linear(hn, W[a + "k_proj.weight"], W[a + "k_proj.bias"]).reshape(B, L, nkv, hd).transpose(0, 2, 1, 3)
+        v = linear(hn, W[a + "v_proj.weight"], W[a + "v_proj.bias"]).reshape(B, L, nkv, hd).transpose(0, 2, 1, 3)
+        q = q * cos + rotate_half(q) * sin
+        k = k * cos + rotate_half(k) * sin
+        k = np.repeat(k, nh // nkv, axis=1)  # repeat_kv: kv head g serves query heads g*rep .. g*rep+rep-1
+        v = np.repeat(v, nh // nkv, axis=1)
+        w = softmax(q @ k.transpose(0, 1, 3, 2) * hd ** -0.5 + bias)
+        o = (w @ v).transpose(0, 2, 1, 3).reshape(B, L, nh * hd)
+        x = x + linear(o, W[a + "o_proj.weight"])
+        hn = rms_norm(x, W[p + "post_attention_layernorm.weight"], eps)
+        m = p + "mlp."
+        x = x + linear(silu(linear(hn, W[m + "gate_proj.weight"])) * linear(hn, W[m + "up_proj.weight"]),
+                       W[m + "down_proj.weight"])
+    x = rms_norm(x, W["model.norm.weight"], eps)
+    head = W.get("lm_head.weight")
+    if head is None:
+        if not cfg.get("tie_word_embeddings", False):
+            raise ValueError("lm_head.weight is missing and tie_word_embeddings is false")
+        head = W["model.embed_tokens.weight"]
+    return x @ head.T
+
+
+class Reference:
+    """A loaded checkpoint. forward(ids, image) -> logits; generate(ids, image, n) -> new ids."""
+
+    def __init__(self, model_dir):
+        self.cfg, self.vc, self.W, self.pp, self.gen = load_checkpoint(model_dir)
+        self._vis_cache = {}
+
+    def image_features(self, image_path):
+        if image_path not in self._vis_cache:
+            pv, grid = process_image(image_path, self.pp)
+            self._vis_cache[image_path] = (vision_forward(self.W, self.vc, pv, [grid]), grid, pv)
+        return self._vis_cache[image_path]
+
+    def embed(self, ids, image_path):
+        """Qwen2_5_VLModel.forward's input embedding: embed_tokens, then the image features scattered in
+        order into the image-pad positions (their count must equal the features')."""
+        ids = np.asarray(ids, dtype=np.int64)
+        E = self.W["model.embed_tokens.weight"]
+        if ids.min() < 0 or ids.max() >= E.shape[0]:
+            raise ValueError(f"an id is outside the embedding's {E.shape[0]} rows")
+        x = E[ids]
+        grids = []
+        n_pad = int((ids == self.cfg["image_token_id"]).sum())
+        if image_path is not None:
+            feats, grid, _ = self.image_features(image_path)
+            per_row = feats.shape[0]
+            if n_pad != per_row * ids.shape[0]:
+                raise ValueError(f"the ids hold {n_pad} image-pad tokens but the image gives {per_row} features "
+                                 f"per sequence (grid_thw {grid})")
+            for b in range(ids.shape[0]):
+                x[b, ids[b] == self.cfg["image_token_id"]] = feats
+                grids.append(grid)
+        elif n_pad:
+            raise ValueError(f"the ids hold {n_pad} image-pad tokens but no --image was given")
+        return x, grids
+
+    def forward(self, ids, image_path=None, attention_mask=None):
+        """Logits [B, L, V] of a (left-padded) batch with one image per row (the same image)."""
+        ids = np.asarray(ids, dtype=np.int64)
+        mask = np.ones_like(ids) if attention_mask is None else np.asarray(attention_mask)
+        x, grids = self.embed(ids, image_path)
+        pos, deltas = get_rope_index(ids, grids, self.cfg, self.vc, mask)
+        return text_forward(self.W, self.cfg, x, pos, mask), pos, deltas
+
+    def eos_ids(self):
+        e = self.gen.get("eos_token_id", self.cfg.get("eos_token_id"))
+        return set(e if isinstance(e, list) else [e])
+
+    def generate(self, ids, image_path, n_new):
+        """Greedy decoding of one sequence, recomputing the whole sequence each step. Positions: the
+        prompt's from get_rope_index, each new token at cache_position + rope_delta on all three axes
+        (Qwen2_5_VLModel.forward's decode branch). Stops after an eos id of generation_config.json
+        (which is kept, as HF generate keeps it) or n_new tokens. Returns the new ids."""
+        ids = list(map(int, ids))
+        prompt = np.asarray([ids], dtype=np.int64)
+        x0, grids = self.embed(prompt, image_path)
+        pos0, deltas = get_rope_index(prompt, grids, self.cfg, self.vc)
+        E = self.W["model.embed_tokens.weight"]
+        new, x, pos = [], x0, pos0
+        eos = self.eos_ids()
+        for _ in range(n_new):
+            logits = text_forward(self.W, self.cfg, x, pos, np.ones(x.shape[:2], dtype=np.int64))
+            tok = int(np.argmax(logits[0, -1]))
+            new.append(tok)
+            if tok in eos:
+                break
+            L = x.shape[1]
+            x = np.concatenate([x, E[[tok]][None]], axis=1)
+            p = np.full((3, 1, 1), L + int(deltas[0]), dtype=np.int64)
+            pos = np.concatenate([pos, p], axis=2)
+        return new
+
+
+def read_ids(path):
+    with open(path) as f:
+        obj = json.load(f)
+    if isinstance(obj, dict):
+        for key in ("ids", "input_ids"):
+            if key in obj:
+                obj = obj[key]
+                break
+        else:
+            raise ValueError(f"{path}: no 'ids' field")
+    if not obj:
+        raise ValueError(f"{path}: no ids")
+    return obj
+
+
+def write_npy(path, a):
+    """float32 .npy, C order (numpy's own writer)."""
+    np.save(path, np.ascontiguousarray(a, dtype=np.float32))
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description="NumPy reference of Qwen2.5-VL (logits, greedy ids)")
+    ap.add_argument("--model", required=True)
+    ap.add_argument("--ids", required=True, help='JSON: {"ids": [...]}, a list, or a list of lists (left-padded)')
+    ap.add_argument("--image", default=None)
+    ap.add_argument("--out", default=None, help="logits .npy (float32)")
+    ap.add_argument("--generate", type=int, default=0, metavar="N", help="greedy new ids (one sequence)")
+    ap.add_argument("--gen-out", default=None, help='write {"ids": [...]} of the new tokens here')
+    a = ap.parse_args(argv)
+    ref = Reference(a.model)
+    ids = read_ids(a.ids)
+    batch = isinstance(ids[0], list)
+    rows = ids if batch else [ids]
+    if a.out:
+        mask = None
+        if batch:
+            pad = ref.gen.get("pad_token_id", ref.cfg.get("pad_token_id"))
+            mask = []
+            for r in rows:  # left padding: the leading run of pad ids
+                k = 0
+                while k < len(r) and r[k] == pad:
+                    k += 1
+                mask.append([0] * k + [1] * (len(r) - k))
+        logits, _, _ = ref.forward(rows, a.image, mask)
+        write_npy(a.out, logits if batch else logits[0])
+    if a.generate:
+        if batch:
+            sys.exit("qwen_ref: --generate takes one sequence")
+        new = ref.generate(rows[0], a.image, a.generate)
+        print(json.dumps({"ids": new}))
+        if a.gen_out:
+            with open(a.gen_out, "w") as f:
+                json.dump({"ids": new}, f)
+
+
+if __name__ == "__main__":
+    main()
