@@ -399,7 +399,7 @@ def encode(x32, dt):
     return f32_to_bf16_bits(x32).astype("<u2").tobytes()
 
 
-def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems=1 << 24, log=None):
+def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
     """Draw each tensor in spec order (so the same seed gives the same values whatever the sharding) and
     write it, chunk by chunk, into its shard. Returns {name: file}."""
     sizes = [int(np.prod(s)) * DTYPE_BYTES[dt] for _, s, _ in specs]
@@ -450,7 +450,7 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems=1 << 24, log=Non
 
 
 def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", config_layout="flat",
-             shape="tiny", min_pixels=3136, max_pixels=100352, vocab_size=None, log=None):
+             shape="tiny", min_pixels=3136, max_pixels=100352, vocab_size=None, log=None, chunk_elems=1 << 24):
     """Write a checkpoint into out_dir (created). Returns a dict of facts (ids, sizes) for tests."""
     if dtype not in ("f32", "bf16"):
         raise ValueError(f"dtype must be f32 or bf16, not {dtype!r}")
@@ -472,7 +472,7 @@ def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", 
     os.makedirs(out_dir, exist_ok=True)
     rng = np.random.default_rng(seed)
     specs = tensor_specs(s, tie, layout)
-    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16"}[dtype], shards, log=log)
+    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16"}[dtype], shards, chunk_elems, log)
     files = {
         "config.json": config_json(s, ids, tie, dtype, config_layout),
         "tokenizer.json": tok,

@@ -351,6 +351,46 @@ def generator_tokenizer_file():
     assert gcfg["eos_token_id"] == [580, 578]
 
 
+@case
+def generator_streams_in_chunks_and_shards_keep_values():
+    # the 7B mode writes tensors chunk by chunk: chunked drawing must give the same bytes, and the same
+    # seed the same values whatever the sharding
+    a, b, c = (os.path.join(WORK, n) for n in ("chunk_a", "chunk_b", "chunk_c"))
+    gen.generate(a, seed=9, dtype="bf16")
+    gen.generate(b, seed=9, dtype="bf16", chunk_elems=1000)
+    gen.generate(c, seed=9, dtype="bf16", shards=2)
+    with open(os.path.join(a, "model.safetensors"), "rb") as f1, open(os.path.join(b, "model.safetensors"), "rb") as f2:
+        assert f1.read() == f2.read()
+    wa, wc = q.Reference(a).W, q.Reference(c).W
+    assert wa.keys() == wc.keys() and all((wa[k] == wc[k]).all() for k in wa)
+    # the 7B shape's tensor list (not written): 8.29 B parameters (ref: the team's notes, from the shapes)
+    n = sum(int(np.prod(s)) for _, s, _ in gen.tensor_specs(gen.SHAPE_7B, False, "hub"))
+    assert abs(n - 8.292e9) < 0.001e9, n
+
+
+@case
+def parity_script_without_transformers():
+    import subprocess
+    script = os.path.join(REPO, "tools", "parity_hf.py")
+    try:
+        import transformers  # noqa: F401
+        have = True
+    except ImportError:
+        have = False
+    if not have:
+        p = subprocess.run([sys.executable, script, "--skip-7b"], capture_output=True, text=True)
+        assert p.returncode == 2 and "transformers" in p.stderr and "--no-hf" in p.stderr, (p.returncode, p.stderr)
+    p = subprocess.run([sys.executable, script, "--no-hf", "--exe", os.path.join(WORK, "no-such-exe")],
+                       capture_output=True, text=True)
+    assert p.returncode == 2 and "no-such-exe" in p.stderr and "AFF_TORCH" in p.stderr, (p.returncode, p.stderr)
+    sys.path.insert(0, os.path.join(REPO, "tools"))
+    import parity_hf
+    # the chat template's rendering of one user turn (ref: Qwen2.5-VL-Instruct chat_template.json)
+    want = ("<|im_start|>system\nYou are a helpful assistant.<|im_end|>\n<|im_start|>user\n<|vision_start|>"
+            "<|image_pad|><|image_pad|><|vision_end|>" + parity_hf.PROMPT + "<|im_end|>\n<|im_start|>assistant\n")
+    assert parity_hf.chat_text(2) == want
+
+
 def tiny_ref():
     d = os.path.join(WORK, "gen_untied")
     if not os.path.exists(os.path.join(d, "config.json")):
