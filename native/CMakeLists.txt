@@ -65,6 +65,8 @@ else()
 endif()
 target_include_directories(aff_reasoner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(aff_reasoner PUBLIC aff_engine)
+target_sources(aff_native PRIVATE tasks/model.cpp cli/model_cmd.cpp)
+target_link_libraries(aff_native PUBLIC aff_reasoner)
 
 add_executable(affordance cli/main.cpp)
 target_link_libraries(affordance PRIVATE aff_review aff_net aff_native)
