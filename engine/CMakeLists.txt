@@ -42,4 +42,4 @@ if(EMSCRIPTEN)
 endif()
 # The Qwen2 byte-level BPE tokenizer (tokenizer.h) over generated Unicode tables
 # (tools/gen_unicode_tables.py), and the Qwen2.5-VL chat template (qwen_chat.h).
-target_sources(aff_engine PRIVATE src/tokenizer.cpp src/unicode.cpp src/unicode_tables.cpp)
+target_sources(aff_engine PRIVATE src/tokenizer.cpp src/unicode.cpp src/unicode_tables.cpp src/qwen_chat.cpp)
