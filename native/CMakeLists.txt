@@ -55,3 +55,6 @@ target_link_libraries(affordance PRIVATE aff_review aff_net aff_native)
 target_include_directories(affordance SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 
 add_subdirectory(python)
+
+# .npy files (io/npy.cpp) and `affordance preprocess` (the Qwen2.5-VL image processor, tasks/preprocess.cpp).
+target_sources(aff_native PRIVATE io/npy.cpp)
