@@ -40,3 +40,6 @@ endif()
 if(EMSCRIPTEN)
   target_compile_options(aff_engine PUBLIC -msimd128)
 endif()
+# The Qwen2.5-VL image processor and Pillow's resampling (pixel-exact: no fused multiply-add).
+target_sources(aff_engine PRIVATE src/resample.cpp src/image_processor.cpp)
+set_source_files_properties(src/resample.cpp src/image_processor.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

@@ -57,4 +57,4 @@ target_include_directories(affordance SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 add_subdirectory(python)
 
 # .npy files (io/npy.cpp) and `affordance preprocess` (the Qwen2.5-VL image processor, tasks/preprocess.cpp).
-target_sources(aff_native PRIVATE io/npy.cpp)
+target_sources(aff_native PRIVATE io/npy.cpp tasks/preprocess.cpp cli/preprocess_cmd.cpp)

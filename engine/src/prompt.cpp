@@ -7,6 +7,8 @@
 
 #include <stb/stb_image_write.h>
 
+#include "aff/resample.h"
+
 namespace aff {
 
 namespace {
@@ -363,116 +365,8 @@ result<extent> reasoner_coords_extent(std::string_view coords) {
     return e;
 }
 
-namespace {
-
-// Pillow's resampling coefficients for one axis (bilinear = triangle filter, support 1).
-constexpr int k_precision_bits = 32 - 8 - 2;  // ref: Pillow Resample.c PRECISION_BITS
-
-struct axis_taps {
-    int ksize = 0;
-    std::vector<int> first, count;  // per output pixel: first input index, number of taps
-    std::vector<int32_t> weights;   // ksize per output pixel, fixed point
-};
-
-axis_taps pil_bilinear_taps(int in_size, int out_size) {
-    axis_taps t;
-    const double scale = double(in_size) / double(out_size);
-    const double filterscale = scale < 1.0 ? 1.0 : scale;
-    const double support = 1.0 * filterscale;
-    t.ksize = int(std::ceil(support)) * 2 + 1;
-    t.first.resize(size_t(out_size));
-    t.count.resize(size_t(out_size));
-    t.weights.assign(size_t(out_size) * size_t(t.ksize), 0);
-    std::vector<double> k(size_t(t.ksize));
-    for (int xx = 0; xx < out_size; ++xx) {
-        const double center = (xx + 0.5) * scale;
-        const double ss = 1.0 / filterscale;
-        int xmin = int(center - support + 0.5);  // C cast: truncation toward zero
-        if (xmin < 0) xmin = 0;
-        int xmax = int(center + support + 0.5);
-        if (xmax > in_size) xmax = in_size;
-        xmax -= xmin;
-        double ww = 0.0;
-        for (int x = 0; x < xmax; ++x) {
-            double d = (x + xmin - center + 0.5) * ss;
-            if (d < 0.0) d = -d;
-            const double w = d < 1.0 ? 1.0 - d : 0.0;
-            k[size_t(x)] = w;
-            ww += w;
-        }
-        for (int x = 0; x < xmax; ++x) {
-            double w = ww != 0.0 ? k[size_t(x)] / ww : k[size_t(x)];
-            const double f = w * double(1 << k_precision_bits);
-            t.weights[size_t(xx) * size_t(t.ksize) + size_t(x)] =
-                w < 0 ? int32_t(-0.5 + f) : int32_t(0.5 + f);
-        }
-        t.first[size_t(xx)] = xmin;
-        t.count[size_t(xx)] = xmax;
-    }
-    return t;
-}
-
-inline uint8_t clip8(int64_t v) {
-    v >>= k_precision_bits;  // arithmetic shift: floor
-    return v < 0 ? uint8_t(0) : v > 255 ? uint8_t(255) : uint8_t(v);
-}
-
-}  // namespace
-
 rgb_image rgb_resize_pil_bilinear(const rgb_image& img, extent to) {
-    rgb_image out;
-    if (img.width <= 0 || img.height <= 0 || to.width <= 0 || to.height <= 0 ||
-        img.pixels.size() != size_t(img.width) * size_t(img.height) * 3)
-        return out;
-    if (img.width == to.width && img.height == to.height) return img;
-    const int iw = img.width, ih = img.height, ow = to.width, oh = to.height;
-    // Horizontal pass (when the width changes), then vertical (when the height changes).
-    const std::vector<uint8_t>* src = &img.pixels;
-    std::vector<uint8_t> mid;
-    if (ow != iw) {
-        const axis_taps t = pil_bilinear_taps(iw, ow);
-        mid.resize(size_t(ow) * size_t(ih) * 3);
-        for (int y = 0; y < ih; ++y) {
-            const uint8_t* row = img.pixels.data() + size_t(y) * size_t(iw) * 3;
-            uint8_t* dst = mid.data() + size_t(y) * size_t(ow) * 3;
-            for (int x = 0; x < ow; ++x) {
-                const int32_t* k = t.weights.data() + size_t(x) * size_t(t.ksize);
-                const uint8_t* p = row + size_t(t.first[size_t(x)]) * 3;
-                int64_t s0 = 1 << (k_precision_bits - 1), s1 = s0, s2 = s0;
-                for (int i = 0; i < t.count[size_t(x)]; ++i) {
-                    s0 += int64_t(p[i * 3 + 0]) * k[i];
-                    s1 += int64_t(p[i * 3 + 1]) * k[i];
-                    s2 += int64_t(p[i * 3 + 2]) * k[i];
-                }
-                dst[x * 3 + 0] = clip8(s0);
-                dst[x * 3 + 1] = clip8(s1);
-                dst[x * 3 + 2] = clip8(s2);
-            }
-        }
-        src = &mid;
-    }
-    out.width = ow;
-    out.height = oh;
-    if (oh == ih) {
-        out.pixels = ow != iw ? std::move(mid) : img.pixels;
-        return out;
-    }
-    const axis_taps t = pil_bilinear_taps(ih, oh);
-    out.pixels.resize(size_t(ow) * size_t(oh) * 3);
-    const size_t row_bytes = size_t(ow) * 3;
-    std::vector<int64_t> acc(row_bytes);
-    for (int y = 0; y < oh; ++y) {
-        const int32_t* k = t.weights.data() + size_t(y) * size_t(t.ksize);
-        std::fill(acc.begin(), acc.end(), int64_t(1) << (k_precision_bits - 1));
-        for (int i = 0; i < t.count[size_t(y)]; ++i) {
-            const uint8_t* row = src->data() + size_t(t.first[size_t(y)] + i) * row_bytes;
-            const int64_t w = k[i];
-            for (size_t j = 0; j < row_bytes; ++j) acc[j] += int64_t(row[j]) * w;
-        }
-        uint8_t* dst = out.pixels.data() + size_t(y) * row_bytes;
-        for (size_t j = 0; j < row_bytes; ++j) dst[j] = clip8(acc[j]);
-    }
-    return out;
+    return rgb_resize_pil(img, to, resample_filter::bilinear);  // resample.h: Pillow's resampling
 }
 
 namespace {

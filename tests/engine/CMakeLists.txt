@@ -8,6 +8,7 @@ foreach(name review prompt chat judge overlay)
     list(APPEND AFF_ENGINE_TESTS ${name})
   endif()
 endforeach()
+list(APPEND AFF_ENGINE_TESTS resample image_processor)  # the Qwen2.5-VL image processor (branch img)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)
