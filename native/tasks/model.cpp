@@ -10,8 +10,12 @@
 #include <map>
 #include <set>
 
+#include "aff/qwen_chat.h"
 #include "aff/safetensors.h"
+#include "aff/tokenizer.h"
 #include "io/files.h"
+#include "io/npy.h"
+#include "tasks/preprocess.h"
 
 namespace aff::tasks {
 
@@ -86,48 +90,7 @@ json ids_json(const std::vector<int64_t>& v) {
     return a;
 }
 
-// A float32 .npy reader for the test-only --pixels input: a C-order '<f4' 2-D array.
-result<std::vector<float>> npy_read_f32(const std::string& path, int64_t& rows, int64_t& cols) {
-    auto data = native::file_read(path);
-    if (!data) return data.error();
-    const std::string& s = *data;
-    if (s.size() < 10 || s.compare(0, 6, "\x93NUMPY") != 0) return file_error(errc::parse_error, path, "not a .npy file");
-    int major = uint8_t(s[6]);
-    size_t hl = major == 1 ? size_t(uint8_t(s[8])) | size_t(uint8_t(s[9])) << 8
-                           : size_t(uint8_t(s[8])) | size_t(uint8_t(s[9])) << 8 | size_t(uint8_t(s[10])) << 16 |
-                                 size_t(uint8_t(s[11])) << 24;
-    size_t start = (major == 1 ? 10 : 12) + hl;
-    std::string hdr = s.substr(major == 1 ? 10 : 12, hl);
-    if (hdr.find("'<f4'") == std::string::npos || hdr.find("'fortran_order': False") == std::string::npos)
-        return file_error(errc::unsupported, path, "pixel values must be a C-order float32 ('<f4') array", "descr");
-    auto sh = hdr.find("'shape': (");
-    if (sh == std::string::npos) return file_error(errc::parse_error, path, "no shape in the .npy header", "shape");
-    if (std::sscanf(hdr.c_str() + sh + 10, "%ld, %ld", &rows, &cols) != 2)
-        return file_error(errc::parse_error, path, "pixel values must be 2-D [patches, values]", "shape");
-    if (s.size() - start != size_t(rows * cols) * 4)
-        return file_error(errc::size_mismatch, path, "the data does not match the shape");
-    std::vector<float> out(size_t(rows * cols));
-    std::memcpy(out.data(), s.data() + start, out.size() * 4);
-    return out;
-}
-
 }  // namespace
-
-status npy_write_f32(const std::string& path, const float* data, int64_t rows, int64_t cols) {
-    std::string hdr = "{'descr': '<f4', 'fortran_order': False, 'shape': (" + std::to_string(rows) + ", " +
-                      std::to_string(cols) + "), }";
-    size_t total = 10 + hdr.size() + 1;
-    hdr.append((64 - total % 64) % 64, ' ');
-    hdr += '\n';
-    std::string out = "\x93NUMPY";
-    out += char(1);
-    out += char(0);
-    out += char(hdr.size() & 0xff);
-    out += char(hdr.size() >> 8);
-    out += hdr;
-    out.append(reinterpret_cast<const char*>(data), size_t(rows * cols) * sizeof(float));
-    return native::file_write_atomic(path, out);
-}
 
 // ------------------------------------------------------------------------------------------------ info
 
@@ -261,21 +224,53 @@ std::string model_info_text(const model_info_report& r) {
 
 // ------------------------------------------------------------------------------------------------ prompt
 
+result<tokenizer> model_load_tokenizer(const std::string& model_dir) {
+    const std::string p = dir_of(model_dir) + "/tokenizer.json";
+    auto text = native::file_read(p);
+    if (!text) return file_error(errc::io_error, p, "cannot read the checkpoint's tokenizer.json");
+    return tokenizer_load(*text, p);
+}
+
 result<prompt_build> model_build_prompt(const model_input_options& o, const qwen_config& cfg) {
     prompt_build b;
-    const qwen_vision_config& v = cfg.vision;
+    std::vector<image_grid> grids;
     if (!o.pixels_in.empty()) {
         if (o.grid_thw.size() != 3)
             return make_error(errc::invalid_argument, "--pixels needs --grid T,H,W (in patches)", "grid");
+        auto a = native::npy_read(o.pixels_in);
+        if (!a) return a.error();
+        if (a->descr != "<f4" || a->shape.size() != 2)
+            return file_error(errc::unsupported, o.pixels_in, "pixel values must be float32 [patches, values]", "descr");
         reasoner::image_tensor im;
-        auto px = npy_read_f32(o.pixels_in, im.rows, im.cols);
-        if (!px) return px.error();
-        im.pixel_values = std::move(*px);
+        im.rows = a->shape[0], im.cols = a->shape[1];
+        im.pixel_values.assign(a->f32(), a->f32() + a->count());
         im.grid_t = o.grid_thw[0], im.grid_h = o.grid_thw[1], im.grid_w = o.grid_thw[2];
         b.grid_thw = o.grid_thw;
+        grids.push_back({im.grid_t, im.grid_h, im.grid_w});
         b.input.images.push_back(std::move(im));
     } else if (!o.image.empty()) {
-        return make_error(errc::unsupported, "--image needs the image processor (engine/include/aff/image_processor.h)");
+        auto pc = native::qwen_image_config_load_model(dir_of(o.model));
+        if (!pc) return pc.error();
+        auto rgb = native::rgb_image_load(o.image);
+        if (!rgb) return rgb.error();
+        auto pv = qwen_image_preprocess(*rgb, *pc);
+        if (!pv) {
+            error e = pv.error();
+            if (e.file.empty()) e.file = o.image;
+            return e;
+        }
+        if (pc->patch_size != cfg.vision.patch_size || pc->merge_size != cfg.vision.spatial_merge_size ||
+            pc->temporal_patch_size != cfg.vision.temporal_patch_size)
+            return file_error(errc::size_mismatch, dir_of(o.model) + "/preprocessor_config.json",
+                              "patch_size / merge_size / temporal_patch_size disagree with config.json's vision_config",
+                              "patch_size");
+        reasoner::image_tensor im;
+        im.rows = pv->rows, im.cols = pv->cols;
+        im.grid_t = pv->grid_t, im.grid_h = pv->grid_h, im.grid_w = pv->grid_w;
+        im.pixel_values = std::move(pv->data);
+        b.grid_thw = {im.grid_t, im.grid_h, im.grid_w};
+        grids.push_back({im.grid_t, im.grid_h, im.grid_w});
+        b.input.images.push_back(std::move(im));
     }
     if (!o.ids_in.empty()) {
         auto text = native::file_read(o.ids_in);
@@ -284,14 +279,47 @@ result<prompt_build> model_build_prompt(const model_input_options& o, const qwen
         const json* a = &j;
         if (j.is_object() && j.contains("ids")) a = &j["ids"];
         if (!a->is_array()) return file_error(errc::wrong_type, o.ids_in, "must be {\"ids\": [...]} or a list of ids", "ids");
+        if (!a->empty() && (*a)[0].is_array()) {
+            for (size_t r = 0; r < a->size(); ++r) {
+                std::vector<int64_t> row;
+                if (!(*a)[r].is_array()) return file_error(errc::wrong_type, o.ids_in, "rows must be lists", "ids");
+                for (const auto& x : (*a)[r]) {
+                    if (!x.is_number_integer()) return file_error(errc::wrong_type, o.ids_in, "ids must be integers", "ids");
+                    row.push_back(x.get<int64_t>());
+                }
+                b.batch_ids.push_back(std::move(row));
+            }
+            if (b.batch_ids.empty()) return file_error(errc::invalid_argument, o.ids_in, "no ids", "ids");
+            b.input.ids = b.batch_ids[0];
+            return b;
+        }
         for (const auto& x : *a) {
             if (!x.is_number_integer()) return file_error(errc::wrong_type, o.ids_in, "ids must be integers", "ids");
             b.input.ids.push_back(x.get<int64_t>());
         }
         return b;
     }
-    (void)v;
-    return make_error(errc::unsupported, "--prompt needs the tokenizer (engine/include/aff/tokenizer.h); pass --ids FILE");
+    auto tok = model_load_tokenizer(o.model);
+    if (!tok) return tok.error();
+    std::vector<chat_item> items;
+    if (!grids.empty()) items.push_back(chat_image());
+    items.push_back(chat_text(o.prompt));
+    auto ids = qwen_chat_encode(*tok, items, grids, cfg.vision.spatial_merge_size);
+    if (!ids) {
+        error e = ids.error();
+        if (e.file.empty()) e.file = dir_of(o.model) + "/tokenizer.json";
+        return e;
+    }
+    int32_t pad = tokenizer_token_id(*tok, "<|image_pad|>"), vs = tokenizer_token_id(*tok, "<|vision_start|>");
+    if (!grids.empty() && (pad != cfg.image_token_id || vs != cfg.vision_start_token_id))
+        return file_error(errc::size_mismatch, dir_of(o.model) + "/tokenizer.json",
+                          "<|image_pad|> / <|vision_start|> ids (" + std::to_string(pad) + ", " + std::to_string(vs) +
+                              ") differ from config.json's image_token_id / vision_start_token_id (" +
+                              std::to_string(cfg.image_token_id) + ", " + std::to_string(cfg.vision_start_token_id) +
+                              "): the tokenizer belongs to another model",
+                          "added_tokens");
+    b.input.ids.assign(ids->begin(), ids->end());
+    return b;
 }
 
 // ------------------------------------------------------------------------------------------------ forward
@@ -322,7 +350,7 @@ result<model_forward_report> model_forward(const model_forward_options& o) {
     r.vocab = (*m)->config().vocab_size;
     r.load_s = std::chrono::duration<double>(t1 - t0).count();
     r.run_s = std::chrono::duration<double>(t2 - t1).count();
-    if (auto s = npy_write_f32(o.out, logits->data(), int64_t(r.ids.size()), r.vocab); !s) return s.error();
+    if (auto s = native::npy_write_f32(o.out, logits->data(), {int64_t(r.ids.size()), r.vocab}); !s) return s.error();
     return r;
 }
 
@@ -342,11 +370,22 @@ result<model_generate_report> model_generate(const model_generate_options& o) {
     if (!m) return m.error();
     auto t1 = std::chrono::steady_clock::now();
     std::vector<reasoner::prompt_input> batch(size_t(std::max(1, o.batch_copies)), pb->input);
+    if (!pb->batch_ids.empty()) {
+        batch.clear();
+        for (const auto& row : pb->batch_ids) {
+            batch.push_back(pb->input);
+            batch.back().ids = row;
+        }
+    }
     auto g = (*m)->generate(batch, o.sample);
     if (!g) return g.error();
     auto t2 = std::chrono::steady_clock::now();
     r.outputs = std::move(*g);
-    for (size_t i = 0; i < r.outputs.size(); ++i) r.texts.push_back("");
+    auto tok = model_load_tokenizer(o.model);
+    for (const auto& g : r.outputs) {
+        std::vector<int32_t> ids(g.ids.begin(), g.ids.end());
+        r.texts.push_back(tok ? tokenizer_decode(*tok, ids, /*skip_special=*/true) : std::string());
+    }
     r.load_s = std::chrono::duration<double>(t1 - t0).count();
     r.run_s = std::chrono::duration<double>(t2 - t1).count();
     return r;

@@ -8,7 +8,7 @@
 // helpful assistant.", then the image, then the text, then the generation prompt), run the checkpoint's
 // own tokenizer.json and preprocessor_config.json (the image at its own size: no 840 squash), and run the
 // model (native/reasoner/qwen_model.h). Test-only inputs bypass the tokenizer / processor: `ids_in`
-// (a JSON file {"ids": [...]}) and `pixels_in` (.npy float32 [patches, C*T*P*P]) with `grid_thw`.
+// (a JSON file {"ids": [...]}; for generate also a list of id lists = one batch, each row with the image) and `pixels_in` (.npy float32 [patches, C*T*P*P]) with `grid_thw`.
 #pragma once
 
 #include <cstdint>
@@ -17,6 +17,7 @@
 
 #include "aff/qwen_config.h"
 #include "aff/status.h"
+#include "aff/tokenizer.h"
 #include "reasoner/qwen_model.h"
 
 namespace aff::tasks {
@@ -83,14 +84,15 @@ struct model_generate_report {
 result<model_generate_report> model_generate(const model_generate_options& o);
 
 // The prompt of one user turn, tokenized, with the image processed (shared by forward, generate and
-// infer --model). `image_rgb` given (width, height, 3 bytes per pixel) is used instead of reading `image`.
+// infer --model).
 struct prompt_build {
     reasoner::prompt_input input;
+    std::vector<std::vector<int64_t>> batch_ids;  // test: --ids holding a list of lists (one batch, left padded)
     std::vector<int64_t> grid_thw;
 };
 result<prompt_build> model_build_prompt(const model_input_options& o, const qwen_config& cfg);
 
-// Writes a float32 .npy [rows, cols] (NumPy format 1.0) atomically.
-status npy_write_f32(const std::string& path, const float* data, int64_t rows, int64_t cols);
+// The checkpoint's tokenizer.json.
+result<tokenizer> model_load_tokenizer(const std::string& model_dir);
 
 }  // namespace aff::tasks

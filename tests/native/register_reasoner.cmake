@@ -12,3 +12,11 @@ if(AFF_DEBIAN_PYTHON)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reasoner_parity_tmp)
   set_tests_properties(reasoner_parity PROPERTIES LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
 endif()
+# model side: `affordance model info|forward|generate` machinery and errors (test_model_cli.py): KV cache ==
+# recompute, batched == one by one, seeded sampling, bf16 on CPU, bad checkpoints/images/prompts named.
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME reasoner_model_cli
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_model_cli.py $<TARGET_FILE:affordance>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reasoner_model_cli_tmp)
+  set_tests_properties(reasoner_model_cli PROPERTIES LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
+endif()
