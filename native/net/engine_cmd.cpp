@@ -118,6 +118,15 @@ result<engine_config> config_load(const std::string& path) {
             c.infer.temperature = i.value("temperature", c.infer.temperature);
             c.infer.max_tokens = i.value("max_tokens", c.infer.max_tokens);
             c.infer.seed = i.value("seed", c.infer.seed);
+            // The local reasoner: "model" names a checkpoint folder (relative to engine.json) and no endpoint.
+            if (c.infer.api.endpoint.empty() && c.infer.recorded.empty() && !c.infer.api.model.empty()) {
+                std::string dir = resolve(base, c.infer.api.model);
+                if (fs::exists(fs::path(dir) / "config.json")) c.infer.api.model = dir;
+            }
+            c.infer.device = i.value("device", c.infer.device);
+            c.infer.dtype = i.value("dtype", c.infer.dtype);
+            c.infer.batch = i.value("batch", c.infer.batch);
+            c.infer.threads = i.value("threads", c.infer.threads);
         }
         if (j.contains("segment")) {
             const ojson& s = j["segment"];

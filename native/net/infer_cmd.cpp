@@ -20,12 +20,17 @@
 #include "aff/geometry.h"
 #include "aff/image.h"
 #include "aff/prompt.h"
+#include "aff/qwen_chat.h"
 #include "aff/response.h"
+#include "aff/image_processor.h"
 #include "cli/commands.h"
 #include "io/dataset_io.h"
 #include "io/files.h"
 #include "net/infer_run.h"
 #include "net/net_common.h"
+#include "reasoner/qwen_model.h"
+#include "tasks/model.h"
+#include "tasks/preprocess.h"
 
 namespace aff::net {
 
@@ -41,15 +46,27 @@ std::string unit_key(const std::string& id, int k) { return id + "\x1f" + std::t
 
 }  // namespace
 
+bool infer_is_local(const infer_options& o) {
+    return o.api.endpoint.empty() && o.recorded.empty() && !o.api.model.empty() &&
+           native::file_exists(native::path_join(o.api.model, "config.json"));
+}
+
 result<infer_summary> infer_run(const infer_options& o) {
     infer_summary sum;
     const auto t0 = std::chrono::steady_clock::now();
     const bool recorded = !o.recorded.empty();
-    if (o.api.endpoint.empty() && !recorded)
+    const bool local = infer_is_local(o);
+    sum.local = local;
+    if (o.api.endpoint.empty() && !recorded && !local && !o.api.model.empty())
+        return make_error(errc::invalid_argument,
+                          "--model '" + o.api.model +
+                              "' without --endpoint must be a checkpoint folder (config.json, *.safetensors) for the "
+                              "local reasoner; it has no config.json");
+    if (o.api.endpoint.empty() && !recorded && !local)
         return make_error(errc::invalid_argument,
                           "no model to ask: give --endpoint URL (an OpenAI-compatible server, e.g. "
-                          "http://127.0.0.1:8000/v1) or --recorded FILE (a predictions file with responses to "
-                          "replay)");
+                          "http://127.0.0.1:8000/v1), --model DIR (a Qwen2.5-VL checkpoint folder, run locally) or "
+                          "--recorded FILE (a predictions file with responses to replay)");
     if (!o.api.endpoint.empty() && recorded)
         return make_error(errc::invalid_argument,
                           "give either --endpoint or --recorded, not both (--recorded replays a file without "
@@ -235,6 +252,137 @@ result<infer_summary> infer_run(const infer_options& o) {
         return url;
     };
 
+    // One predictions line for unit i's answer (the fields every source shares).
+    auto answer_line = [&](size_t i, const std::string& content) {
+        const sample& s = ds->samples[units[i].sample];
+        result<reasoner_image_plan> plan = reasoner_image_plan_make({s.width, s.height}, ro);
+        ojson line;
+        line["id"] = s.id;
+        line["response"] = content;
+        if (plan && plan->coords == "model840") {
+            line["coords"] = "model840";
+        } else if (plan) {
+            // smart_resize: the answer is in the sent image's pixels (w' x h'), a space predictions v1 has no
+            // name for; the items are written mapped to ORIGINAL pixels and `coords` describes them.
+            line["coords"] = "original";
+            line["answer_space"] = plan->coords;
+            response rp = response_parse(content);
+            ojson items = ojson::array();
+            if (rp.answer.state != block_state::none && rp.parsed.json_ok)
+                for (const answer_item& a : rp.parsed.items) {
+                    ojson it = ojson::object();
+                    if (a.bbox_ok) {
+                        box b = box_model_to_original(a.bbox, plan->original, plan->answer_space);
+                        it["bbox_2d"] = {num(b.x1), num(b.y1), num(b.x2), num(b.y2)};
+                    }
+                    if (a.point_ok) {
+                        point p = point_model_to_original(a.point, plan->original, plan->answer_space);
+                        it["point_2d"] = {num(p.x), num(p.y)};
+                    }
+                    if (a.affordance_ok) it["affordance"] = a.affordance;
+                    items.push_back(it);
+                }
+            line["items"] = items;
+            line["items_coords"] = "original";
+        }
+        line["prompt"] = prompt_key;
+        line["resize"] = resize_name;
+        line["image_format"] = image_encoding_name(ro.encoding);
+        line["model"] = o.api.model;
+        if (o.samples > 1) line["sample"] = units[i].k;
+        line["temperature"] = o.temperature;
+        return line;
+    };
+
+    if (local) {
+        // ---- the local reasoner: the same prompt, the same prepared (840-squashed) image, generated here.
+        reasoner::run_options rn;
+        rn.device = o.device, rn.dtype = o.dtype, rn.threads = o.threads;
+        if (o.batch < 1) return make_error(errc::invalid_argument, "--batch must be at least 1", "batch");
+        std::fprintf(stderr, "affordance infer: loading %s (%s, %s)\n", o.api.model.c_str(), o.device.c_str(),
+                     o.dtype.c_str());
+        auto model = reasoner::qwen_model::load(o.api.model, rn);
+        if (!model) return model.error();
+        auto tok = tasks::model_load_tokenizer(o.api.model);
+        if (!tok) return tok.error();
+        auto icfg = native::qwen_image_config_load_model(o.api.model);
+        if (!icfg) return icfg.error();
+        const qwen_config& mc = (*model)->config();
+        const auto g0 = std::chrono::steady_clock::now();
+        size_t finished = 0;
+        for (size_t b0 = 0; b0 < units.size(); b0 += size_t(o.batch)) {
+            const size_t b1 = std::min(units.size(), b0 + size_t(o.batch));
+            std::vector<reasoner::prompt_input> batch;
+            std::vector<size_t> which;
+            std::vector<uint64_t> seeds;
+            for (size_t i = b0; i < b1; ++i) {
+                const sample& s = ds->samples[units[i].sample];
+                auto fail = [&](const error& e) { sum.failures.push_back("sample '" + s.id + "': " + error_string(e)); };
+                prompt_vars v;
+                v.instruction = s.instruction;
+                if (v.instruction.empty() && !s.object.empty() && !s.affordance.empty())
+                    v.instruction = prompt_agd20k_query(s.object, s.affordance);
+                result<std::string> text = prompt_render(t, v);
+                if (!text) { fail(text.error()); continue; }
+                // The image exactly as the server path sends it (PNG of the prepared pixels), decoded back.
+                result<std::shared_ptr<const std::string>> url = image_url(s, units[i].sample);
+                if (!url) { fail(url.error()); continue; }
+                result<data_url> du = data_url_parse(**url);
+                if (!du) { fail(du.error()); continue; }
+                result<rgb_image> im = image_decode_rgb(du->bytes.data(), du->bytes.size(), 400'000'000);
+                if (!im) { fail(im.error()); continue; }
+                result<qwen_pixel_values> pv = qwen_image_preprocess(*im, *icfg);
+                if (!pv) { fail(pv.error()); continue; }
+                reasoner::prompt_input in;
+                reasoner::image_tensor it;
+                it.rows = pv->rows, it.cols = pv->cols, it.grid_t = pv->grid_t, it.grid_h = pv->grid_h,
+                it.grid_w = pv->grid_w;
+                it.pixel_values = std::move(pv->data);
+                auto ids = qwen_chat_encode(*tok, {chat_image(), chat_text(*text)}, {{it.grid_t, it.grid_h, it.grid_w}},
+                                            mc.vision.spatial_merge_size, std::string(t.system));
+                if (!ids) { fail(ids.error()); continue; }
+                in.ids.assign(ids->begin(), ids->end());
+                in.images.push_back(std::move(it));
+                batch.push_back(std::move(in));
+                which.push_back(i);
+                seeds.push_back(uint64_t(o.seed >= 0 ? o.seed : 0) + uint64_t(units[i].k));
+            }
+            if (batch.empty()) continue;
+            reasoner::sample_options so;
+            so.max_new_tokens = o.max_tokens;
+            so.temperature = o.temperature;
+            so.row_seeds = seeds;
+            const auto tb = std::chrono::steady_clock::now();
+            auto gen = (*model)->generate(batch, so);
+            if (!gen) return gen.error();
+            const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - tb).count();
+            for (size_t r = 0; r < which.size(); ++r) {
+                const reasoner::generation& g = (*gen)[r];
+                std::vector<int32_t> ids32(g.ids.begin(), g.ids.end());
+                ojson line = answer_line(which[r], tokenizer_decode(*tok, ids32, /*skip_special=*/true));
+                line["timing"] = {{"ms", int64_t(ms + 0.5)}, {"batch", which.size()}};
+                line["usage"] = {{"prompt_tokens", batch[r].ids.size()},
+                                 {"completion_tokens", g.ids.size()},
+                                 {"total_tokens", batch[r].ids.size() + g.ids.size()}};
+                line["finish_reason"] = g.stopped ? "stop" : "length";
+                line["device"] = o.device;
+                line["dtype"] = o.dtype;
+                line["source"] = "model";
+                if (status st = out.append(line); !st) return st.error();
+                ++sum.written;
+                sum.new_tokens += g.ids.size();
+            }
+            finished = b1;
+            const double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - g0).count();
+            const double eta = el / double(finished) * double(units.size() - finished);
+            std::fprintf(stderr, "infer: %zu/%zu answers (%.0f%%), %.2f s each, %.1f tokens/s, ETA %.0f s\n", finished,
+                         units.size(), 100.0 * double(finished) / double(units.size()), el / double(finished),
+                         el > 0 ? double(sum.new_tokens) / el : 0.0, eta);
+        }
+        sum.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        return sum;
+    }
+
     const std::string url = chat_url(o.api.endpoint);
     http_client client(api_options_http(o.api, "infer"));
     auto build = [&](size_t i) -> http_request {
@@ -284,43 +432,8 @@ result<infer_summary> infer_run(const infer_options& o) {
             return true;
         }
         const chat_choice& c = cr->choices[0];
-        result<reasoner_image_plan> plan = reasoner_image_plan_make({s.width, s.height}, ro);
-        ojson line;
-        line["id"] = s.id;
-        line["response"] = c.content;
-        if (plan && plan->coords == "model840") {
-            line["coords"] = "model840";
-        } else if (plan) {
-            // smart_resize: the answer is in the sent image's pixels (w' x h'), a space predictions v1 has no
-            // name for; the items are written mapped to ORIGINAL pixels and `coords` describes them.
-            line["coords"] = "original";
-            line["answer_space"] = plan->coords;
-            response rp = response_parse(c.content);
-            ojson items = ojson::array();
-            if (rp.answer.state != block_state::none && rp.parsed.json_ok)
-                for (const answer_item& a : rp.parsed.items) {
-                    ojson it = ojson::object();
-                    if (a.bbox_ok) {
-                        box b = box_model_to_original(a.bbox, plan->original, plan->answer_space);
-                        it["bbox_2d"] = {num(b.x1), num(b.y1), num(b.x2), num(b.y2)};
-                    }
-                    if (a.point_ok) {
-                        point p = point_model_to_original(a.point, plan->original, plan->answer_space);
-                        it["point_2d"] = {num(p.x), num(p.y)};
-                    }
-                    if (a.affordance_ok) it["affordance"] = a.affordance;
-                    items.push_back(it);
-                }
-            line["items"] = items;
-            line["items_coords"] = "original";
-        }
-        line["prompt"] = prompt_key;
-        line["resize"] = resize_name;
-        line["image_format"] = image_encoding_name(ro.encoding);
-        line["model"] = o.api.model;
+        ojson line = answer_line(i, c.content);
         if (!cr->model.empty() && cr->model != o.api.model) line["served_model"] = cr->model;
-        if (o.samples > 1) line["sample"] = units[i].k;
-        line["temperature"] = o.temperature;
         line["timing"] = {{"ms", int64_t(res.ms + 0.5)}, {"attempts", res.attempts}};
         if (!res.retried.empty()) line["timing"]["retried"] = res.retried;
         if (cr->has_usage)
@@ -360,6 +473,14 @@ int infer_print(const infer_options& o, const result<infer_summary>& r) {
     }
     const infer_summary& s = *r;
     const double rate = s.wall_s > 0 ? double(s.http.done) / s.wall_s : 0;
+    if (s.local) {
+        std::fprintf(stderr,
+                     "affordance infer: %zu/%zu line(s) in %s (%zu new, %zu kept from before); %zu failed; %.2f s; "
+                     "local reasoner %s, %zu new tokens (%.1f tokens/s)\n",
+                     s.resumed + s.written, s.total, o.out.c_str(), s.written, s.resumed, s.failures.size(), s.wall_s,
+                     o.api.model.c_str(), s.new_tokens, s.wall_s > 0 ? double(s.new_tokens) / s.wall_s : 0.0);
+        return report_failures(s.failures);
+    }
     std::fprintf(stderr,
                  "affordance infer: %zu/%zu line(s) in %s (%zu new, %zu kept from before)%s; %zu failed; %.2f s, "
                  "%.1f req/s; %s\n",
@@ -402,6 +523,11 @@ void infer_register(CLI::App& app, int& exit_code) {
         ->capture_default_str();
     c->add_option("--jpeg-quality", o->jpeg_quality, "JPEG quality 1..100 (with --image-format jpeg)")
         ->capture_default_str();
+    c->add_option("--device", o->device, "Local reasoner (--model DIR): cpu | cuda | cuda:N")->capture_default_str();
+    c->add_option("--dtype", o->dtype, "Local reasoner: fp32 | bf16 | fp16")->capture_default_str();
+    c->add_option("--batch", o->batch, "Local reasoner: prompts generated together")->capture_default_str();
+    c->add_option("--threads", o->threads, "Local reasoner: CPU threads (0: all cores)")->capture_default_str();
+    c->add_option("--max-new-tokens", o->max_tokens, "Same as --max-tokens");
     c->add_option("--recorded", o->recorded,
                   "Replay this predictions file's responses instead of asking a server (no --endpoint)");
     c->callback([o, &exit_code] { exit_code = net::infer_print(*o, net::infer_run(*o)); });

@@ -21,6 +21,10 @@ struct infer_options {
     std::string resize = "squash840";
     std::string image_format = "png";  // png (lossless, as the reference's pixels) | jpeg
     int jpeg_quality = 90;
+    // The local reasoner (api.model names a checkpoint folder and there is no endpoint): docs/reasoner.md.
+    std::string device = "cpu", dtype = "fp32";
+    int batch = 1;       // prompts generated together (left padded)
+    int threads = 0;     // CPU threads (0: all cores)
 };
 
 struct infer_summary {
@@ -31,7 +35,13 @@ struct infer_summary {
     std::vector<std::string> failures;  // "id: why" for requests that failed after their retries
     http_stats http;
     double wall_s = 0;
+    bool local = false;        // answered by the local reasoner
+    size_t new_tokens = 0;     // local: tokens generated
 };
+
+// True when `o` asks the local reasoner: no --endpoint, no --recorded, and --model is a folder with a
+// config.json.
+bool infer_is_local(const infer_options& o);
 
 result<infer_summary> infer_run(const infer_options& o);
 int infer_print(const infer_options& o, const result<infer_summary>& r);  // prints; the exit code

@@ -760,7 +760,8 @@ result<std::vector<generation>> qwen_model::generate(const std::vector<prompt_in
             }
         }
         std::vector<std::mt19937_64> rngs;
-        for (int64_t b = 0; b < B; ++b) rngs.emplace_back(o.seed + uint64_t(b));
+        for (int64_t b = 0; b < B; ++b)
+            rngs.emplace_back(size_t(b) < o.row_seeds.size() ? o.row_seeds[size_t(b)] : o.seed + uint64_t(b));
         std::vector<generation> out(static_cast<size_t>(B));
         std::vector<bool> done(static_cast<size_t>(B), false);
         std::set<int64_t> stop(m.stops.begin(), m.stops.end());

@@ -58,6 +58,7 @@ struct sample_options {
     double top_p = 1.0;
     int64_t top_k = 0;  // 0 = off
     uint64_t seed = 0;
+    std::vector<uint64_t> row_seeds;  // when given (one per batch row): row b's sampler seed, instead of seed + b
     bool use_cache = true;  // false: recompute the whole sequence at every step (tests prove cached == recomputed)
 };
 

@@ -294,4 +294,49 @@ def prompt_longer_than_the_context():
                  "max_position_embeddings", "new tokens")
 
 
+def small_dataset(name, n):
+    """The bundled sample cut to its first n samples (images copied as they are)."""
+    d = os.path.join(WORK, name)
+    shutil.rmtree(d, ignore_errors=True)
+    shutil.copytree(os.path.join(REPO, "assets", "sample"), d, ignore=shutil.ignore_patterns("review", "predictions.jsonl"))
+    lines = open(os.path.join(d, "samples.jsonl")).read().splitlines()[:n]
+    open(os.path.join(d, "samples.jsonl"), "w").write("\n".join(lines) + "\n")
+    return d, [json.loads(l)["id"] for l in lines]
+
+
+@case
+def infer_with_the_local_model_writes_resumable_prediction_lines():
+    data, ids = small_dataset("ds2", 2)
+    out = os.path.join(WORK, "pred_local.jsonl")
+    if os.path.exists(out):
+        os.remove(out)
+    p = run("infer", "--model", TINY, "--data", data, "--out", out, "--max-new-tokens", "5", "--batch", "2", check=0)
+    assert "ETA" in p.stderr, p.stderr
+    lines = [json.loads(l) for l in open(out)]
+    assert [l["id"] for l in lines] == ids
+    for l in lines:
+        assert l["coords"] == "model840" and l["resize"] == "squash840" and l["source"] == "model", l
+        assert l["prompt"].startswith("affordance-r1/eval@") and isinstance(l["response"], str)
+        assert 1 <= l["usage"]["completion_tokens"] <= 5 and l["finish_reason"] in ("stop", "length")
+        # the 840x840 squash, then the tiny checkpoint's processor (max_pixels 100352): smart_resize to 308x308
+        # (beta = sqrt(705600 / 100352), floor(840 / beta / 28) * 28), grid 22x22, 121 image tokens + the text
+        assert l["usage"]["prompt_tokens"] > 121 + 50, l["usage"]
+    p = run("infer", "--model", TINY, "--data", data, "--out", out, "--max-new-tokens", "5", check=0)
+    assert "0 new" in p.stderr and len(open(out).read().splitlines()) == 2, p.stderr
+    # batch 2 and batch 1 give the same greedy answers
+    out1 = os.path.join(WORK, "pred_local_b1.jsonl")
+    if os.path.exists(out1):
+        os.remove(out1)
+    run("infer", "--model", TINY, "--data", data, "--out", out1, "--max-new-tokens", "5", "--batch", "1", check=0)
+    assert [json.loads(l)["response"] for l in open(out1)] == [l["response"] for l in lines]
+
+
+@case
+def infer_model_that_is_not_a_checkpoint():
+    data, _ = small_dataset("ds1", 1)
+    p = run("infer", "--model", os.path.join(WORK, "no_such_dir"), "--data", data,
+            "--out", os.path.join(WORK, "x.jsonl"))
+    assert p.returncode != 0 and "config.json" in p.stderr, p.stderr
+
+
 finish()
