@@ -32,6 +32,8 @@ pkgs+=(python3-onnx)
 if ! command -v npm >/dev/null 2>&1; then pkgs+=(npm); fi
 # The review server (`affordance review`, cpp-httplib) and the reasoner/judge HTTP client (libcurl).
 pkgs+=(libcpp-httplib-dev libcurl4-openssl-dev)
+# The local reasoner (native/reasoner, `affordance model`, `infer --model`): Debian's libtorch 1.13 (CPU).
+pkgs+=(libtorch-dev)
 # The review studio as a native window (GLFW + OpenGL 3), tested under a virtual X server.
 pkgs+=(libglfw3-dev libgl-dev xvfb xauth)
 # Dear ImGui's full sources (core + backends) come from `apt-get source imgui` (below): dpkg-dev.
