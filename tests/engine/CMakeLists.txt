@@ -9,6 +9,7 @@ foreach(name review prompt chat judge overlay tokenizer qwen_chat)
   endif()
 endforeach()
 list(APPEND AFF_ENGINE_TESTS resample image_processor)  # the Qwen2.5-VL image processor (branch img)
+list(APPEND AFF_ENGINE_TESTS safetensors qwen_config)  # the reasoner checkpoint readers (branch model)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)
