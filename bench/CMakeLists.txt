@@ -51,3 +51,7 @@ endif()
 # runs it against tests/native/openai_server.py).
 add_executable(bench_net bench_net.cpp)
 target_link_libraries(bench_net PRIVATE aff_net)
+
+# The local reasoner (native/reasoner): tiny-model prefill/decode tokens/s, 7B-shaped load time and peak RSS.
+add_executable(bench_reasoner bench_reasoner.cpp)
+target_link_libraries(bench_reasoner PRIVATE aff_reasoner)

@@ -150,6 +150,14 @@ Tensor activation(const std::string& name, const Tensor& x) {
 // Attention with a boolean "may attend" mask; softmax in fp32 then back (HF's eager path).
 // q [B, H, Lq, D], k/v [B, H, Lk, D], allowed broadcastable to [B, H, Lq, Lk] (undefined = all).
 Tensor attention(const Tensor& q, const Tensor& k, const Tensor& v, const Tensor& allowed, double scale) {
+#if TORCH_VERSION_MAJOR >= 2
+    // libtorch 2.x on CUDA: the fused kernel. Its default scale is head_dim^-0.5, the scale every caller
+    // here passes; the boolean mask means "may attend" as ours does. The CPU keeps HF's eager numerics.
+    if (q.is_cuda()) {
+        if (allowed.defined()) return at::scaled_dot_product_attention(q, k, v, allowed);
+        return at::scaled_dot_product_attention(q, k, v);
+    }
+#endif
     Tensor s = torch::matmul(q, k.transpose(-1, -2)) * scale;
     if (allowed.defined()) s = s.masked_fill(allowed.logical_not(), -std::numeric_limits<float>::infinity());
     Tensor p = torch::softmax(s, -1, torch::kFloat32).to(q.scalar_type());
