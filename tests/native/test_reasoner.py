@@ -57,6 +57,10 @@ def run(*args, check=0):
 def skip_unless_model_commands():
     """`affordance model info` on a tiny checkpoint: exit 77 (skipped) when the CLI says it was built
     without libtorch or does not know the command; any other failure is a failure."""
+    h = subprocess.run([EXE, "--help"], capture_output=True, text=True)
+    if not any(l.split()[:1] == ["model"] for l in h.stdout.splitlines()):
+        print("SKIP: this affordance has no `model` command (issue 12's reasoner is not in this build)")
+        sys.exit(77)
     d = os.path.join(WORK, "probe")
     if not os.path.exists(os.path.join(d, "config.json")):
         subprocess.run([PY, os.path.join(REPO, "tools", "gen_tiny_qwen.py"), d], check=True, capture_output=True)
