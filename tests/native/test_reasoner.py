@@ -148,7 +148,9 @@ def forward(name, img, tag, dtype=None, prompt=PROMPT):
     return logits, ids, ids_out
 
 
-def check_structure(r, ids, img):
+def check_structure(r, ids, img, model_dir):
+    """The ids: the chat template's structure, the image-pad count of the image's grid, and exactly the
+    ids an independent BPE encoder (qwen_ref.bpe_encode_ascii) gives for the template's text."""
     cfg = r.cfg
     im_start = 579
     assert ids[0] == im_start, f"the ids must open with <|im_start|> ({im_start}): {ids[:5]}"
@@ -167,10 +169,17 @@ def check_structure(r, ids, img):
     assert tuple(grid) == GRIDS[img], (grid, GRIDS[img])
 
 
+def check_ids(r, ids, img, model_dir):
+    check_structure(r, ids, img, model_dir)
+    n_pad = ids.count(r.cfg["image_token_id"]) if img else None
+    want = q.bpe_encode_ascii(q.chat_prompt(PROMPT, n_pad), os.path.join(model_dir, "tokenizer.json"))
+    assert ids == want, f"the CLI's ids differ from the chat template + BPE:\n got  {ids}\n want {want}"
+
+
 def compare(name, img, dtype=None, tol=FP32_TOL):
     logits, ids, _ = forward(name, img, img or "text", dtype)
     r = ref(name)
-    check_structure(r, ids, img)
+    check_ids(r, ids, img, ckpt(name))
     want = r.forward([ids], image(img) if img else None)[0][0]
     assert logits.dtype == np.float32 and logits.shape == want.shape, (logits.dtype, logits.shape, want.shape)
     diff = np.abs(logits.astype(np.float64) - want)

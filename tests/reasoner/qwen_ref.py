@@ -523,6 +523,68 @@ class Reference:
         return new
 
 
+# ---------------------------------------------------------------------------------------------------------
+# A small BPE encoder for the tiny checkpoints' tokenizer.json (ASCII text only), to know what ids the
+# CLI must produce for a prompt without using the C++ tokenizer
+
+
+def _byte_chars():
+    bs = list(range(ord("!"), ord("~") + 1)) + list(range(0xA1, 0xAD)) + list(range(0xAE, 0x100))
+    cs, n = bs[:], 0
+    for b in range(256):
+        if b not in bs:
+            bs.append(b)
+            cs.append(256 + n)
+            n += 1
+    return {b: chr(c) for b, c in zip(bs, cs)}
+
+
+def bpe_encode_ascii(text, tokenizer_json):
+    """HF's encode for a Qwen2-style tokenizer.json on ASCII text: added tokens split out first (whole
+    strings, longest first), then the Qwen2 split rule (for ASCII: \\p{L} = [A-Za-z], \\p{N} = [0-9]),
+    the byte-level alphabet, and BPE merging the lowest-ranked adjacent pair until none applies."""
+    import re
+    if any(ord(ch) > 127 for ch in text):
+        raise ValueError("bpe_encode_ascii takes ASCII text only")
+    with open(tokenizer_json, encoding="utf-8") as f:
+        tok = json.load(f)
+    vocab = tok["model"]["vocab"]
+    ranks = {}
+    for i, m in enumerate(tok["model"]["merges"]):
+        a, b = m if isinstance(m, list) else m.split(" ")
+        ranks[(a, b)] = i
+    added = {t["content"]: t["id"] for t in tok["added_tokens"]}
+    split = re.compile(r"'(?:[sS]|[tT]|[rR][eE]|[vV][eE]|[mM]|[lL][lL]|[dD])|[^\r\nA-Za-z0-9]?[A-Za-z]+|[0-9]|"
+                       r" ?[^\sA-Za-z0-9]+[\r\n]*|\s*[\r\n]+|\s+(?!\S)|\s+")
+    byte_char = _byte_chars()
+    alt = "|".join(re.escape(t) for t in sorted(added, key=len, reverse=True))
+    ids = []
+    for seg in re.split("(" + alt + ")", text):
+        if not seg:
+            continue
+        if seg in added:
+            ids.append(added[seg])
+            continue
+        for piece in split.findall(seg):
+            sym = [byte_char[b] for b in piece.encode("utf-8")]
+            while len(sym) > 1:
+                best = min(range(len(sym) - 1), key=lambda i: ranks.get((sym[i], sym[i + 1]), 1 << 30))
+                if (sym[best], sym[best + 1]) not in ranks:
+                    break
+                sym = sym[:best] + [sym[best] + sym[best + 1]] + sym[best + 2:]
+            ids.extend(vocab[x] for x in sym)
+    return ids
+
+
+def chat_prompt(user_text, n_image_pad=None, system="You are a helpful assistant."):
+    """The Qwen2.5-VL chat template's text for one user turn (list content: the image, then the text) and
+    the generation prompt, the image pad expanded to n_image_pad copies (ref: chat_template.json of
+    Qwen2.5-VL-Instruct; Qwen2_5_VLProcessor's expansion)."""
+    img = "" if n_image_pad is None else "<|vision_start|>" + "<|image_pad|>" * n_image_pad + "<|vision_end|>"
+    return (f"<|im_start|>system\n{system}<|im_end|>\n<|im_start|>user\n{img}{user_text}<|im_end|>\n"
+            f"<|im_start|>assistant\n")
+
+
 def read_ids(path):
     with open(path) as f:
         obj = json.load(f)

@@ -391,6 +391,22 @@ def parity_script_without_transformers():
     assert parity_hf.chat_text(2) == want
 
 
+@case
+def bpe_encoder_hand_cases():
+    path = os.path.join(WORK, "gen_tied", "tokenizer.json")
+    vocab = json.load(open(path))["model"]["vocab"]
+    # digits one at a time ('3' is byte 51, id 51 - 33 = 18, as in Qwen2's own vocabulary)
+    assert q.bpe_encode_ascii("3333", path) == [18, 18, 18, 18]
+    # merges 0..3 learned here are t+h, Ġ+th, i+n, Ġth+e: " the" is one token, "the" two ("th", "e")
+    assert q.bpe_encode_ascii(" the", path) == [vocab["Ġthe"]]
+    assert q.bpe_encode_ascii("the", path) == [vocab["th"], vocab["e"]]
+    # added tokens split out first; "it" (no merge makes it) is i, t; the contraction 's is its own piece
+    # (a learned token); "\n\n" is one newline-run piece with no merge: two Ċ (198)
+    assert "it" not in vocab and "ĊĊ" not in vocab
+    got = q.bpe_encode_ascii("<|im_start|>it's\n\n<|image_pad|>", path)
+    assert got == [579, vocab["i"], vocab["t"], vocab["'s"], 198, 198, 590], got
+
+
 def tiny_ref():
     d = os.path.join(WORK, "gen_untied")
     if not os.path.exists(os.path.join(d, "config.json")):
