@@ -16,7 +16,7 @@ What must hold (issue 12, "Done means"):
 - greedy `generate --json` ids equal the reference's greedy ids (which recompute the whole sequence each
   step, so this also checks the CLI's KV cache);
 - a BF16 checkpoint run in fp32 within 1e-4 of the reference on the same (BF16-rounded) weights; run in
-  bf16, within the looser bound BF16_MAX_ABS / BF16_MEAN_ABS below.
+  bf16, within BF16_FACTOR (4) times the distance of an emulated bf16 run from float64 (see below).
 
 Exits 77 (CTest: skipped) with a message when the CLI has no `model` command or was built without libtorch.
 """
@@ -37,10 +37,12 @@ from testlib import case, finish  # noqa: E402
 
 PY = sys.executable
 FP32_TOL = 1e-4
-# bf16 run (activations and weights in bfloat16, 8 mantissa bits) against the float64 reference: logits
-# here are O(1-3); a relative error of a few 2^-8 through 2 + 4 layers gives a few 1e-2 per logit.
+# bf16 run against the float64 reference: the reference run with bfloat16 rounding wherever a bf16 run of
+# transformers rounds (qwen_ref --emulate bf16) is measured first; the CLI may be at most BF16_FACTOR times
+# as far (max and mean |diff|) from float64, and never beyond BF16_MAX_ABS. (On the 150x97 case the
+# emulation is max 0.039, mean 0.0055 from float64, for logits of std 0.8.)
+BF16_FACTOR = 4.0
 BF16_MAX_ABS = 0.25
-BF16_MEAN_ABS = 0.05
 PROMPT = 'Please answer "what part of the mug can be held" with bboxs and points.'
 
 os.makedirs(WORK, exist_ok=True)
@@ -176,7 +178,7 @@ def check_ids(r, ids, img, model_dir):
     assert ids == want, f"the CLI's ids differ from the chat template + BPE:\n got  {ids}\n want {want}"
 
 
-def compare(name, img, dtype=None, tol=FP32_TOL):
+def compare(name, img, dtype=None, tol=FP32_TOL, mean_tol=None):
     logits, ids, _ = forward(name, img, img or "text", dtype)
     r = ref(name)
     check_ids(r, ids, img, ckpt(name))
@@ -184,8 +186,12 @@ def compare(name, img, dtype=None, tol=FP32_TOL):
     assert logits.dtype == np.float32 and logits.shape == want.shape, (logits.dtype, logits.shape, want.shape)
     diff = np.abs(logits.astype(np.float64) - want)
     at = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    if callable(tol):  # a tolerance computed from the reference and the ids
+        tol, mean_tol = tol(r, ids, want)
     assert diff.max() <= tol, (f"{name} {img} {dtype or ''}: max |logits - reference| = {diff.max():.3g} at "
-                               f"position {at[0]} id {at[1]} (tolerance {tol}); mean {diff.mean():.3g}")
+                               f"position {at[0]} id {at[1]} (tolerance {tol:.3g}); mean {diff.mean():.3g}")
+    if mean_tol is not None:
+        assert diff.mean() <= mean_tol, f"{name} {img} {dtype}: mean |diff| {diff.mean():.3g} > {mean_tol:.3g}"
     print(f"     {name} {img or 'text-only'} {dtype or 'fp32'}: {len(ids)} ids, max abs diff {diff.max():.2e}")
     return diff
 
@@ -220,8 +226,14 @@ def bf16_checkpoint_in_fp32():
 
 @case
 def bf16_checkpoint_in_bf16():
-    diff = compare("bf16", "odd150x97", "bf16", tol=BF16_MAX_ABS)
-    assert diff.mean() <= BF16_MEAN_ABS, f"mean |diff| {diff.mean():.3g} > {BF16_MEAN_ABS}"
+    def bf16_tol(r, ids, want):
+        em = q.Reference(ckpt("bf16"), emulate="bf16").forward([ids], image("odd150x97"))[0][0]
+        d = np.abs(em - want)
+        print(f"     bf16 emulation vs float64: max {d.max():.3g}, mean {d.mean():.3g}")
+        assert d.max() < BF16_MAX_ABS / BF16_FACTOR, "the checkpoint's logits are too ill-conditioned for bf16"
+        return BF16_FACTOR * d.max(), BF16_FACTOR * d.mean()
+
+    compare("bf16", "odd150x97", "bf16", tol=bf16_tol)
 
 
 @case

@@ -172,27 +172,43 @@ def process_image(path, pp):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Shared pieces
+# Shared pieces. rd() is where a bf16 run of transformers rounds a result to bfloat16 (each op's output in
+# the activation dtype); in the default float64 mode it does nothing. The bf16 emulation only estimates
+# how far a bf16 implementation may be from float64 (to state the bf16 tolerance); it is not a parity
+# target, since the order of a bf16 matmul's accumulation is not specified.
+
+_ROUND = [None]
+
+
+def round_bf16(x):
+    """float64 -> bfloat16 (nearest-even, through float32) -> float64."""
+    u = np.ascontiguousarray(x, dtype=np.float32).view(np.uint32).astype(np.uint64)
+    u = ((u + 0x7FFF + ((u >> 16) & 1)) >> 16) << 16
+    return u.astype(np.uint32).view(np.float32).astype(F64)
+
+
+def rd(x):
+    return x if _ROUND[0] is None else _ROUND[0](x)
 
 
 def rms_norm(x, w, eps):
-    """Qwen2RMSNorm: x * rsqrt(mean(x^2) + eps), times the weight."""
-    return w * (x / np.sqrt(np.mean(x * x, axis=-1, keepdims=True) + eps))
+    """Qwen2RMSNorm: x * rsqrt(mean(x^2) + eps) in float32, cast to the input dtype, times the weight."""
+    return rd(w * rd(x / np.sqrt(np.mean(x * x, axis=-1, keepdims=True) + eps)))
 
 
 def silu(x):
-    return x / (1.0 + np.exp(-x))
+    return rd(x / (1.0 + np.exp(-x)))
 
 
 def gelu_erf(x):
     """nn.GELU() (approximate='none'): x/2 (1 + erf(x/sqrt 2))."""
     erf = np.vectorize(math.erf, otypes=[F64])
-    return 0.5 * x * (1.0 + erf(x / math.sqrt(2.0)))
+    return rd(0.5 * x * (1.0 + erf(x / math.sqrt(2.0))))
 
 
 def linear(x, w, b=None):
     y = x @ w.T
-    return y if b is None else y + b
+    return rd(y if b is None else y + b)
 
 
 def rotate_half(x):
@@ -201,9 +217,10 @@ def rotate_half(x):
 
 
 def softmax(x):
+    """softmax in float32 (dtype=torch.float32 in eager_attention_forward), cast to the query's dtype."""
     m = np.max(x, axis=-1, keepdims=True)
     e = np.exp(x - m)
-    return e / np.sum(e, axis=-1, keepdims=True)
+    return rd(e / np.sum(e, axis=-1, keepdims=True))
 
 
 def inv_freq_f32(dim, theta):
@@ -279,13 +296,13 @@ def vision_attention(x, W, p, heads, cu, cos, sin):
     qkv = linear(x, W[p + "qkv.weight"], W[p + "qkv.bias"]).reshape(n, 3, heads, hd).transpose(1, 0, 2, 3)
     q, k, v = qkv[0], qkv[1], qkv[2]  # [n, heads, hd]
     c, s = cos[:, None, :], sin[:, None, :]
-    q = q * c + rotate_half(q) * s
-    k = k * c + rotate_half(k) * s
+    q = rd(q * c + rotate_half(q) * s)  # apply_rotary_pos_emb_vision: float32 math, cast back
+    k = rd(k * c + rotate_half(k) * s)
     out = np.empty_like(q)
     for a, b in zip(cu[:-1], cu[1:]):
         qs, ks, vs = (t[a:b].transpose(1, 0, 2) for t in (q, k, v))  # [heads, len, hd]
-        w = softmax(qs @ ks.transpose(0, 2, 1) * hd ** -0.5)
-        out[a:b] = (w @ vs).transpose(1, 0, 2)
+        w = softmax(rd(rd(qs @ ks.transpose(0, 2, 1)) * hd ** -0.5))
+        out[a:b] = rd(w @ vs).transpose(1, 0, 2)
     return linear(out.reshape(n, d), W[p + "proj.weight"], W[p + "proj.bias"])
 
 
@@ -300,7 +317,7 @@ def vision_forward(W, vc, pixel_values, grid_thw):
     # Qwen2_5_VisionPatchEmbed: Conv3d with kernel = stride = (T, P, P) over one patch = a matmul with the
     # flattened kernel (its (c, t, py, px) order is the processor's column order)
     wpe = W["visual.patch_embed.proj.weight"]
-    x = pixel_values.astype(F64) @ wpe.reshape(wpe.shape[0], -1).T
+    x = rd(rd(pixel_values.astype(F64)) @ wpe.reshape(wpe.shape[0], -1).T)
     rot = vision_rotary(grid_thw, merge, hd)
     window_index, cu_window = get_window_index(grid_thw, vc.get("window_size", 112), merge, patch)
     cu_window = unique_consecutive(cu_window)
@@ -317,12 +334,12 @@ def vision_forward(W, vc, pixel_values, grid_thw):
     for j in range(vc["depth"]):
         p = f"visual.blocks.{j}."
         cu = cu_full if j in full else cu_window
-        x = x + vision_attention(rms_norm(x, W[p + "norm1.weight"], 1e-6), W, p + "attn.", heads, cu, cos, sin)
+        x = rd(x + vision_attention(rms_norm(x, W[p + "norm1.weight"], 1e-6), W, p + "attn.", heads, cu, cos, sin))
         hn = rms_norm(x, W[p + "norm2.weight"], 1e-6)
         m = p + "mlp."
-        x = x + linear(silu(linear(hn, W[m + "gate_proj.weight"], W[m + "gate_proj.bias"]))
-                       * linear(hn, W[m + "up_proj.weight"], W[m + "up_proj.bias"]),
-                       W[m + "down_proj.weight"], W[m + "down_proj.bias"])
+        x = rd(x + linear(rd(silu(linear(hn, W[m + "gate_proj.weight"], W[m + "gate_proj.bias"]))
+                                 * linear(hn, W[m + "up_proj.weight"], W[m + "up_proj.bias"])),
+                              W[m + "down_proj.weight"], W[m + "down_proj.bias"]))
     # Qwen2_5_VLPatchMerger: ln_q, 4 consecutive rows concatenated, Linear -> GELU(erf) -> Linear
     x = rms_norm(x, W["visual.merger.ln_q.weight"], 1e-6).reshape(n // unit, unit * hv)
     x = linear(gelu_erf(linear(x, W["visual.merger.mlp.0.weight"], W["visual.merger.mlp.0.bias"])),
@@ -417,7 +434,7 @@ def text_forward(W, cfg, embeds, positions, attention_mask):
     rs = cfg.get("rope_scaling") or {}
     section = rs.get("mrope_section")
     cos, sin = text_rotary(positions, hd, cfg.get("rope_theta", 10000.0))
-    cos, sin = mrope_select(cos, section), mrope_select(sin, section)  # [B, L, hd]
+    cos, sin = rd(mrope_select(cos, section)), rd(mrope_select(sin, section))  # [B, L, hd], activation dtype
     cos, sin = cos[:, None], sin[:, None]  # [B, 1, L, hd]
     causal = np.tril(np.ones((L, L), dtype=bool))
     allowed = causal[None] & (np.asarray(attention_mask)[:, None, :] == 1)  # [B, Lq, Lk]
@@ -430,32 +447,52 @@ def text_forward(W, cfg, embeds, positions, attention_mask):
         q = linear(hn, W[a + "q_proj.weight"], W[a + "q_proj.bias"]).reshape(B, L, nh, hd).transpose(0, 2, 1, 3)
         k = linear(hn, W[a + "k_proj.weight"], W[a + "k_proj.bias"]).reshape(B, L, nkv, hd).transpose(0, 2, 1, 3)
         v = linear(hn, W[a + "v_proj.weight"], W[a + "v_proj.bias"]).reshape(B, L, nkv, hd).transpose(0, 2, 1, 3)
-        q = q * cos + rotate_half(q) * sin
-        k = k * cos + rotate_half(k) * sin
+        q = rd(rd(q * cos) + rd(rotate_half(q) * sin))  # apply_multimodal_rotary_pos_emb: activation dtype
+        k = rd(rd(k * cos) + rd(rotate_half(k) * sin))
         k = np.repeat(k, nh // nkv, axis=1)  # repeat_kv: kv head g serves query heads g*rep .. g*rep+rep-1
         v = np.repeat(v, nh // nkv, axis=1)
-        w = softmax(q @ k.transpose(0, 1, 3, 2) * hd ** -0.5 + bias)
-        o = (w @ v).transpose(0, 2, 1, 3).reshape(B, L, nh * hd)
-        x = x + linear(o, W[a + "o_proj.weight"])
+        w = softmax(rd(rd(q @ k.transpose(0, 1, 3, 2)) * hd ** -0.5) + bias)
+        o = rd(w @ v).transpose(0, 2, 1, 3).reshape(B, L, nh * hd)
+        x = rd(x + linear(o, W[a + "o_proj.weight"]))
         hn = rms_norm(x, W[p + "post_attention_layernorm.weight"], eps)
         m = p + "mlp."
-        x = x + linear(silu(linear(hn, W[m + "gate_proj.weight"])) * linear(hn, W[m + "up_proj.weight"]),
-                       W[m + "down_proj.weight"])
+        x = rd(x + linear(rd(silu(linear(hn, W[m + "gate_proj.weight"])) * linear(hn, W[m + "up_proj.weight"])),
+                          W[m + "down_proj.weight"]))
     x = rms_norm(x, W["model.norm.weight"], eps)
     head = W.get("lm_head.weight")
     if head is None:
         if not cfg.get("tie_word_embeddings", False):
             raise ValueError("lm_head.weight is missing and tie_word_embeddings is false")
         head = W["model.embed_tokens.weight"]
-    return x @ head.T
+    return rd(x @ head.T)
 
 
 class Reference:
     """A loaded checkpoint. forward(ids, image) -> logits; generate(ids, image, n) -> new ids."""
 
-    def __init__(self, model_dir):
+    def __init__(self, model_dir, emulate=None):
+        """emulate "bf16": round where a bf16 run rounds (weights must then be bf16 values: a BF16
+        checkpoint, or they are rounded here), see rd()."""
         self.cfg, self.vc, self.W, self.pp, self.gen = load_checkpoint(model_dir)
+        if emulate not in (None, "bf16"):
+            raise ValueError(f"emulate: None or 'bf16', not {emulate!r}")
+        self.round = round_bf16 if emulate == "bf16" else None
+        if self.round is not None:
+            self.W = {k: self.round(v) for k, v in self.W.items()}
         self._vis_cache = {}
+
+    def __getattribute__(self, name):  # every public method runs with this reference's rounding
+        attr = object.__getattribute__(self, name)
+        if name in ("image_features", "embed", "forward", "generate") and callable(attr):
+            def wrapped(*a, **k):
+                prev = _ROUND[0]
+                _ROUND[0] = object.__getattribute__(self, "round")
+                try:
+                    return attr(*a, **k)
+                finally:
+                    _ROUND[0] = prev
+            return wrapped
+        return attr
 
     def image_features(self, image_path):
         if image_path not in self._vis_cache:
@@ -511,7 +548,7 @@ class Reference:
         new, x, pos = [], x0, pos0
         eos = self.eos_ids()
         for _ in range(n_new):
-            logits = text_forward(self.W, self.cfg, x, pos, np.ones(x.shape[:2], dtype=np.int64))
+            logits = text_forward(self.W, self.cfg, x, pos, np.ones(x.shape[:2], dtype=np.int64))  # noqa
             tok = int(np.argmax(logits[0, -1]))
             new.append(tok)
             if tok in eos:
@@ -613,8 +650,10 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="logits .npy (float32)")
     ap.add_argument("--generate", type=int, default=0, metavar="N", help="greedy new ids (one sequence)")
     ap.add_argument("--gen-out", default=None, help='write {"ids": [...]} of the new tokens here')
+    ap.add_argument("--emulate", choices=["bf16"], default=None,
+                    help="round where a bf16 run rounds (an estimate of bf16 error, not a parity target)")
     a = ap.parse_args(argv)
-    ref = Reference(a.model)
+    ref = Reference(a.model, a.emulate)
     ids = read_ids(a.ids)
     batch = isinstance(ids[0], list)
     rows = ids if batch else [ids]

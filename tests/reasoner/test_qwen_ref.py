@@ -407,6 +407,25 @@ def bpe_encoder_hand_cases():
     assert got == [579, vocab["i"], vocab["t"], vocab["'s"], 198, 198, 590], got
 
 
+@case
+def bf16_emulation_rounds_and_stays_close():
+    x = np.random.default_rng(10).standard_normal(1000)
+    r = q.round_bf16(x)
+    if torch is not None:
+        assert (torch.from_numpy(x).float().to(torch.bfloat16).double().numpy() == r).all()
+    assert np.abs(r - x).max() <= np.abs(x).max() * 2 ** -8 and (r != x).any()
+    d = os.path.join(WORK, "gen_bf16")
+    if not os.path.exists(os.path.join(d, "config.json")):
+        gen.generate(d, seed=13, tie=False, dtype="bf16")
+    ids = [579, 100, 200, 300, 400, 500, 580, 579, 60, 70]
+    a = q.Reference(d).forward([ids])[0]
+    b = q.Reference(d, emulate="bf16").forward([ids])[0]
+    a2 = q.Reference(d).forward([ids])[0]  # the emulation does not leak into other references
+    assert (a == a2).all()
+    diff = np.abs(a - b)
+    assert 1e-4 < diff.max() < 0.1, diff.max()  # active, and small against logits of spread ~1
+
+
 def tiny_ref():
     d = os.path.join(WORK, "gen_untied")
     if not os.path.exists(os.path.join(d, "config.json")):
