@@ -399,7 +399,34 @@ def encode(x32, dt):
     return f32_to_bf16_bits(x32).astype("<u2").tobytes()
 
 
-def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
+POOL = 4194301  # a prime: pooled chunks never line up with a row length
+
+
+class Pooled:
+    """Fast random values for the 7B shape (8.3 B numbers would take ~20 minutes to draw one by one on a
+    small CPU): per (kind, fan_in) one pool of POOL seeded normals, encoded once; every chunk is a slice
+    of it at a seeded random offset. Same distribution per tensor, values repeat only at random shifts."""
+
+    def __init__(self, rng, dt):
+        self.rng, self.dt, self.pools = rng, dt, {}
+
+    def pieces(self, shp, kind, count):
+        """The encoded bytes of count values, as memoryviews into the pool (written without a copy)."""
+        key = (kind, int(np.prod(shp[1:])) if kind == "w" else 0)
+        if key not in self.pools:
+            raw = np.frombuffer(encode(draw(self.rng, shp, kind, POOL), self.dt), np.uint8)
+            self.pools[key] = np.concatenate([raw, raw])  # a slice may wrap once
+        width = DTYPE_BYTES[self.dt]
+        out, left = [], count
+        while left > 0:
+            c = min(left, POOL)
+            start = int(self.rng.integers(POOL))
+            out.append(memoryview(self.pools[key][start * width:(start + c) * width]))
+            left -= c
+        return out
+
+
+def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None, pooled=False):
     """Draw each tensor in spec order (so the same seed gives the same values whatever the sharding) and
     write it, chunk by chunk, into its shard. Returns {name: file}."""
     sizes = [int(np.prod(s)) * DTYPE_BYTES[dt] for _, s, _ in specs]
@@ -418,6 +445,7 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
     n = len(groups)
     if n != n_shards:
         sys.exit(f"gen_tiny_qwen: cannot split {len(specs)} tensors into {n_shards} shards")
+    pool = Pooled(rng, dt) if pooled else None
     names = ["model.safetensors"] if n == 1 else [f"model-{k + 1:05d}-of-{n:05d}.safetensors" for k in range(n)]
     weight_map = {}
     for k, g in enumerate(groups):
@@ -435,7 +463,8 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
                 done = 0
                 while done < n_el:
                     c = min(chunk_elems, n_el - done)
-                    f.write(encode(draw(rng, shp, kind, c), dt))
+                    for piece in (pool.pieces(shp, kind, c) if pool else [encode(draw(rng, shp, kind, c), dt)]):
+                        f.write(piece)
                     done += c
                 weight_map[name] = names[k]
                 if log:
@@ -450,8 +479,11 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
 
 
 def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", config_layout="flat",
-             shape="tiny", min_pixels=3136, max_pixels=100352, vocab_size=None, log=None, chunk_elems=1 << 24):
-    """Write a checkpoint into out_dir (created). Returns a dict of facts (ids, sizes) for tests."""
+             shape="tiny", min_pixels=3136, max_pixels=100352, vocab_size=None, log=None, chunk_elems=1 << 24,
+             pooled=None):
+    """Write a checkpoint into out_dir (created). Returns a dict of facts (ids, sizes) for tests.
+    pooled (default: True for the 7b shape): fast pooled random values (class Pooled) instead of drawing
+    every value."""
     if dtype not in ("f32", "bf16"):
         raise ValueError(f"dtype must be f32 or bf16, not {dtype!r}")
     if layout not in ("hub", "new"):
@@ -472,7 +504,8 @@ def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", 
     os.makedirs(out_dir, exist_ok=True)
     rng = np.random.default_rng(seed)
     specs = tensor_specs(s, tie, layout)
-    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16"}[dtype], shards, chunk_elems, log)
+    pooled = (shape == "7b") if pooled is None else pooled
+    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16"}[dtype], shards, chunk_elems, log, pooled)
     files = {
         "config.json": config_json(s, ids, tie, dtype, config_layout),
         "tokenizer.json": tok,
@@ -506,6 +539,8 @@ def main(argv=None):
     ap.add_argument("--min-pixels", type=int, default=3136)
     ap.add_argument("--max-pixels", type=int, default=None, help="default 100352 (tiny), 12845056 (7b)")
     ap.add_argument("--vocab-size", type=int, default=None, help="embedding rows (default 608; 7b 152064)")
+    ap.add_argument("--pooled", choices=["auto", "on", "off"], default="auto",
+                    help="fast pooled random values (auto: on for --shape 7b only)")
     a = ap.parse_args(argv)
     if a.tied and a.untied:
         ap.error("--tied and --untied exclude each other")
@@ -517,7 +552,8 @@ def main(argv=None):
     log = (lambda n: print("  wrote", n, file=sys.stderr)) if a.shape == "7b" else None
     facts = generate(a.out_dir, seed=a.seed, dtype=dtype, tie=tie, shards=a.shards, layout=a.layout,
                      config_layout=a.config_layout, shape=a.shape, min_pixels=a.min_pixels,
-                     max_pixels=max_pixels, vocab_size=a.vocab_size, log=log)
+                     max_pixels=max_pixels, vocab_size=a.vocab_size, log=log,
+                     pooled=None if a.pooled == "auto" else a.pooled == "on")
     print(f"gen_tiny_qwen: {a.out_dir}: {facts['tensors']} tensors, {facts['parameters']} parameters, "
           f"{dtype}, {len(facts['files'])} file(s), vocab_size {facts['vocab_size']}")
 

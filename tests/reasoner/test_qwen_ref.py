@@ -363,6 +363,13 @@ def generator_streams_in_chunks_and_shards_keep_values():
         assert f1.read() == f2.read()
     wa, wc = q.Reference(a).W, q.Reference(c).W
     assert wa.keys() == wc.keys() and all((wa[k] == wc[k]).all() for k in wa)
+    # pooled values (the 7B mode's fast path), on the tiny shape: valid files, the same spreads
+    p = os.path.join(WORK, "chunk_pooled")
+    gen.generate(p, seed=9, dtype="bf16", pooled=True)
+    wp = q.Reference(p).W
+    assert abs(wp["model.embed_tokens.weight"].std() / 0.1 - 1) < 0.1
+    assert abs(wp["visual.patch_embed.proj.weight"].std() * np.sqrt(1176) / 0.6 - 1) < 0.1
+    assert abs(wp["model.norm.weight"].mean() - 1) < 0.1
     # the 7B shape's tensor list (not written): 8.29 B parameters (ref: the team's notes, from the shapes)
     n = sum(int(np.prod(s)) for _, s, _ in gen.tensor_specs(gen.SHAPE_7B, False, "hub"))
     assert abs(n - 8.292e9) < 0.001e9, n
