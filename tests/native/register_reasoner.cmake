@@ -12,3 +12,19 @@ if(AFF_DEBIAN_PYTHON)
                    ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reasoner_parity_tmp)
   set_tests_properties(reasoner_parity PROPERTIES LABELS integration TIMEOUT 600 SKIP_RETURN_CODE 77)
 endif()
+
+# The model alone (native/reasoner/qwen_model through reasoner_probe) against the reference, on ids and
+# pixel values the reference makes: checks the libtorch model apart from the tokenizer and image processor
+# (test_reasoner_model.py). Needs the real aff_reasoner (libtorch found).
+if(AFF_DEBIAN_PYTHON AND TARGET aff_reasoner)
+  get_target_property(aff_reasoner_defs aff_reasoner INTERFACE_COMPILE_DEFINITIONS)
+  if("AFF_HAVE_TORCH=1" IN_LIST aff_reasoner_defs)
+    add_executable(reasoner_probe reasoner_probe.cpp)
+    target_link_libraries(reasoner_probe PRIVATE aff_reasoner)
+    target_include_directories(reasoner_probe SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
+    add_test(NAME reasoner_model_parity
+             COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_reasoner_model.py $<TARGET_FILE:reasoner_probe>
+                     ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reasoner_model_tmp)
+    set_tests_properties(reasoner_model_parity PROPERTIES LABELS integration TIMEOUT 600)
+  endif()
+endif()
