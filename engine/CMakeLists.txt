@@ -42,3 +42,6 @@ if(EMSCRIPTEN)
 endif()
 # The reasoner's portable parts: safetensors headers / shard index, Qwen2.5-VL config.json.
 target_sources(aff_engine PRIVATE src/safetensors.cpp src/qwen_config.cpp)
+# The Qwen2 byte-level BPE tokenizer (tokenizer.h) over generated Unicode tables
+# (tools/gen_unicode_tables.py), and the Qwen2.5-VL chat template (qwen_chat.h).
+target_sources(aff_engine PRIVATE src/tokenizer.cpp src/unicode.cpp src/unicode_tables.cpp src/qwen_chat.cpp)
