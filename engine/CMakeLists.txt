@@ -45,3 +45,6 @@ target_sources(aff_engine PRIVATE src/safetensors.cpp src/qwen_config.cpp)
 # The Qwen2 byte-level BPE tokenizer (tokenizer.h) over generated Unicode tables
 # (tools/gen_unicode_tables.py), and the Qwen2.5-VL chat template (qwen_chat.h).
 target_sources(aff_engine PRIVATE src/tokenizer.cpp src/unicode.cpp src/unicode_tables.cpp src/qwen_chat.cpp)
+# The Qwen2.5-VL image processor and Pillow's resampling (pixel-exact: no fused multiply-add).
+target_sources(aff_engine PRIVATE src/resample.cpp src/image_processor.cpp)
+set_source_files_properties(src/resample.cpp src/image_processor.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
