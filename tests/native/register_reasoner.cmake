@@ -28,3 +28,13 @@ if(AFF_DEBIAN_PYTHON AND TARGET aff_reasoner)
     set_tests_properties(reasoner_model_parity PROPERTIES LABELS integration TIMEOUT 600)
   endif()
 endif()
+
+# `affordance preprocess` bit for bit against the reference's processor, `affordance tokenize --chat`
+# against its BPE encoder on a tiny tokenizer.json (test_reasoner_inputs.py; skips without `preprocess`).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME reasoner_inputs
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/test_reasoner_inputs.py $<TARGET_FILE:affordance>
+                   ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/reasoner_inputs_tmp
+                   $<$<TARGET_EXISTS:tokenizer_probe>:$<TARGET_FILE:tokenizer_probe>>)
+  set_tests_properties(reasoner_inputs PROPERTIES LABELS integration TIMEOUT 300 SKIP_RETURN_CODE 77)
+endif()
