@@ -34,7 +34,9 @@ checkpoints have more embedding rows than tokens).
 
 Weights are seeded normals scaled so activations stay O(1) (linear layers std 0.6/sqrt(fan_in), biases
 0.02, norms 1 + 0.1 N(0,1), embeddings 0.1): logits spread by about 1, so greedy tokens are not ties and
-a 1e-4 logits tolerance is meaningful. BF16 is rounded from the float32 draw to nearest-even.
+a 1e-4 logits tolerance is meaningful. BF16 is rounded from the float32 draw to nearest-even. The 7B
+shape takes its values from pooled draws (class Pooled; --pooled) so that 8.3 B numbers are written in
+about a minute; the tiny shape draws every value.
 
 The module is also imported by tests (tests/native/test_reasoner.py) and tools/parity_hf.py: generate()
 takes the same options as keyword arguments.

@@ -109,8 +109,12 @@ class HF:
         self.torch = torch
         td = {"fp32": torch.float32, "bf16": torch.bfloat16}[dtype]
         t0 = time.time()
-        self.model = transformers.Qwen2_5_VLForConditionalGeneration.from_pretrained(
-            model_dir, torch_dtype=td, attn_implementation="eager").to(device).eval()
+        cls = transformers.Qwen2_5_VLForConditionalGeneration
+        # transformers 5 names the argument dtype; 4.x torch_dtype (an unknown one would be ignored)
+        key = "dtype" if int(transformers.__version__.split(".")[0]) >= 5 else "torch_dtype"
+        self.model = cls.from_pretrained(model_dir, attn_implementation="eager", **{key: td}).to(device).eval()
+        if self.model.dtype != td:
+            raise RuntimeError(f"transformers loaded the model as {self.model.dtype}, not {td}")
         self.load_s = time.time() - t0
         try:
             self.proc = transformers.Qwen2VLImageProcessor.from_pretrained(model_dir)
