@@ -51,7 +51,10 @@ def write_image(name, w, h, mode="RGB"):
     base = np.stack([128 + 100 * np.sin(xx / 7.0), 128 + 100 * np.cos(yy / 5.0), (xx * 3 + yy) % 256], -1)
     noise = np.random.default_rng(w * 7 + h).normal(0, 25, base.shape)
     img = Image.fromarray(np.clip(base + noise, 0, 255).astype(np.uint8))
-    if mode != "RGB":
+    if mode == "RGBA":  # a varying, partly transparent alpha: transformers' convert_to_rgb drops it
+        alpha = ((xx * 5 + yy * 3) % 256).astype(np.uint8)
+        img = Image.fromarray(np.dstack([np.asarray(img), alpha]), "RGBA")
+    elif mode != "RGB":
         img = img.convert(mode)
     img.save(path)
     return path
@@ -90,6 +93,11 @@ def pixel_values_bit_identical():
 @case
 def grey_image_is_made_rgb():
     check("grey61x45", 61, 45, mode="L", want_grid=(1, 4, 4))
+
+
+@case
+def alpha_is_dropped():
+    check("rgba84x56", 84, 56, mode="RGBA", want_grid=(1, 4, 6))
 
 
 @case

@@ -144,8 +144,8 @@ def process_image(path, pp):
     from PIL import Image
     img = Image.open(path)
     img.load()
-    if img.mode != "RGB":
-        img = img.convert("RGB")  # our test images are RGB or grey (no alpha: HF composites alpha on white)
+    if img.mode != "RGB":  # image_transforms.convert_to_rgb: PIL's convert("RGB"), which drops alpha (the
+        img = img.convert("RGB")  # white compositing is only in some models' own copies, e.g. idefics2)
     patch = pp.get("patch_size", 14)
     merge = pp.get("merge_size", 2)
     tps = pp.get("temporal_patch_size", 2)
