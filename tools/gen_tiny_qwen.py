@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write a random Qwen2.5-VL checkpoint in the Hugging Face hub layout, for tests and benchmarks.
 
-    python3 tools/gen_tiny_qwen.py OUT_DIR [--seed 0] [--dtype f32|bf16] [--untied] [--shards N]
+    python3 tools/gen_tiny_qwen.py OUT_DIR [--seed 0] [--dtype f32|bf16|f16] [--untied] [--shards N]
                                    [--layout hub|new] [--config-layout flat|nested]
                                    [--min-pixels P] [--max-pixels P] [--vocab-size V]
     python3 tools/gen_tiny_qwen.py OUT_DIR --shape 7b       # 7B-shaped, bf16, 5 shards, ~16.6 GB (bench only)
@@ -261,7 +261,7 @@ def config_json(shape, ids, tie, dtype, config_layout):
         "vision_token_id": ids["<|vision_pad|>"], "image_token_id": ids["<|image_pad|>"],
         "video_token_id": ids["<|video_pad|>"],
     }
-    torch_dtype = {"f32": "float32", "bf16": "bfloat16"}[dtype]
+    torch_dtype = {"f32": "float32", "bf16": "bfloat16", "f16": "float16"}[dtype]
     cfg = {"architectures": ["Qwen2_5_VLForConditionalGeneration"], "model_type": "qwen2_5_vl"}
     if config_layout == "flat":  # the hub files (transformers 4.41-era)
         cfg.update(text)
@@ -376,7 +376,7 @@ def f32_to_bf16_bits(x):
 # ---------------------------------------------------------------------------------------------------------
 # safetensors writer (ours, from the format spec)
 
-DTYPE_BYTES = {"F32": 4, "BF16": 2}
+DTYPE_BYTES = {"F32": 4, "BF16": 2, "F16": 2}
 
 
 def safetensors_header(entries, metadata=None):
@@ -398,6 +398,8 @@ def safetensors_header(entries, metadata=None):
 def encode(x32, dt):
     if dt == "F32":
         return np.ascontiguousarray(x32, dtype="<f4").tobytes()
+    if dt == "F16":  # numpy's float16 cast rounds to nearest-even
+        return np.ascontiguousarray(x32, dtype=np.float32).astype("<f2").tobytes()
     return f32_to_bf16_bits(x32).astype("<u2").tobytes()
 
 
@@ -486,8 +488,8 @@ def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", 
     """Write a checkpoint into out_dir (created). Returns a dict of facts (ids, sizes) for tests.
     pooled (default: True for the 7b shape): fast pooled random values (class Pooled) instead of drawing
     every value."""
-    if dtype not in ("f32", "bf16"):
-        raise ValueError(f"dtype must be f32 or bf16, not {dtype!r}")
+    if dtype not in ("f32", "bf16", "f16"):
+        raise ValueError(f"dtype must be f32, bf16 or f16, not {dtype!r}")
     if layout not in ("hub", "new"):
         raise ValueError(f"layout must be hub or new, not {layout!r}")
     if config_layout not in ("flat", "nested"):
@@ -507,7 +509,7 @@ def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", 
     rng = np.random.default_rng(seed)
     specs = tensor_specs(s, tie, layout)
     pooled = (shape == "7b") if pooled is None else pooled
-    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16"}[dtype], shards, chunk_elems, log, pooled)
+    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16", "f16": "F16"}[dtype], shards, chunk_elems, log, pooled)
     files = {
         "config.json": config_json(s, ids, tie, dtype, config_layout),
         "tokenizer.json": tok,
@@ -529,7 +531,7 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out_dir")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--dtype", choices=["f32", "bf16"], default=None, help="default f32 (tiny), bf16 (7b)")
+    ap.add_argument("--dtype", choices=["f32", "bf16", "f16"], default=None, help="default f32 (tiny), bf16 (7b)")
     ap.add_argument("--untied", action="store_true", help="write lm_head.weight (tie_word_embeddings false)")
     ap.add_argument("--tied", action="store_true", help="tie_word_embeddings true (the tiny default)")
     ap.add_argument("--shards", type=int, default=None, help="number of safetensors files (default 1; 7b: 5)")

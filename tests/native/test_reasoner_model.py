@@ -11,7 +11,7 @@ from the C++ tokenizer and image processor; test_reasoner.py checks the whole `a
   (windows not filled), 9x13 (above max_pixels), 1x1 (the smallest: 28x28 pixels, min_pixels lowered), and
   text only;
 - greedy ids with the KV cache and without it equal the reference's greedy ids (which recompute);
-- a BF16 checkpoint in fp32 within 1e-4; in bf16 within 4x the distance of the reference's bf16 emulation
+- an F16 checkpoint in fp32 within 1e-4; a BF16 checkpoint in fp32 within 1e-4; in bf16 within 4x the distance of the reference's bf16 emulation
   from float64 (the same rule as test_reasoner.py).
 """
 import json
@@ -40,6 +40,7 @@ CKPTS = {
     "f32_tied": dict(seed=31),
     "f32_untied": dict(seed=32, tie=False),
     "bf16": dict(seed=33, tie=False, dtype="bf16"),
+    "f16": dict(seed=37, tie=False, dtype="f16"),
     "sharded": dict(seed=34, shards=3),
     "new_layout": dict(seed=35, tie=False, layout="new", config_layout="nested"),
     "min28": dict(seed=36, min_pixels=784),  # lets a 28x28 image stay 28x28: grid 2x2, one merged token
@@ -145,6 +146,11 @@ def one_merged_token_image():
 def sharded_and_new_layout():
     compare("sharded", "square224")
     compare("new_layout", "large400x300")
+
+
+@case
+def f16_checkpoint_in_fp32():
+    compare("f16", "small30x40", "fp32")
 
 
 @case

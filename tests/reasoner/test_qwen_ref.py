@@ -277,6 +277,15 @@ def bf16_rounding_and_widening_against_torch():
         assert (t.float().numpy().astype(np.float64) == back).all()
 
 
+@case
+def f16_encoding_against_torch():
+    x = np.random.default_rng(11).standard_normal(5000).astype(np.float32)
+    back = q._widen(gen.encode(x, "F16"), "F16", [len(x)])
+    assert np.abs(back - x).max() <= np.abs(x).max() * 2 ** -11 and (back != x).any()
+    if torch is not None:
+        assert (torch.from_numpy(x).half().double().numpy() == back).all()
+
+
 def safetensors_entries(path):
     with open(path, "rb") as f:
         data = f.read()
