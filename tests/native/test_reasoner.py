@@ -196,6 +196,40 @@ def compare(name, img, dtype=None, tol=FP32_TOL, mean_tol=None):
     return diff
 
 
+def test_inputs(name, img, tag):
+    """The CLI's test-only inputs: the reference's ids (--ids) and pixel values (--pixels, --grid)."""
+    r = ref(name)
+    args, n_pad = [], None
+    if img:
+        _, grid, pv = r.image_features(image(img))
+        n_pad = grid[0] * grid[1] * grid[2] // 4
+        pix = os.path.join(WORK, f"{name}_{tag}_pixels.npy")
+        np.save(pix, pv)
+        args += ["--pixels", pix, "--grid", ",".join(map(str, grid))]
+    ids = q.bpe_encode_ascii(q.chat_prompt(PROMPT, n_pad), os.path.join(ckpt(name), "tokenizer.json"))
+    ids_path = os.path.join(WORK, f"{name}_{tag}_in.json")
+    with open(ids_path, "w") as f:
+        json.dump({"ids": ids}, f)
+    return ["--ids", ids_path] + args, ids
+
+
+@case
+def cli_forward_and_generate_on_reference_inputs():
+    # the commands themselves (.npy and JSON outputs, greedy stop) on the reference's own ids and pixel
+    # values, i.e. without the C++ tokenizer and image processor
+    name, img = "f32_untied", "odd150x97"
+    extra, ids = test_inputs(name, img, "testin")
+    out = os.path.join(WORK, "testin.npy")
+    run("model", "forward", "--model", ckpt(name), "--out", out, *extra)
+    got = np.load(out)
+    want = ref(name).forward([ids], image(img))[0][0]
+    assert got.dtype == np.float32 and got.shape == want.shape, (got.dtype, got.shape, want.shape)
+    assert np.abs(got - want).max() <= FP32_TOL, np.abs(got - want).max()
+    p = run("model", "generate", "--model", ckpt(name), "--max-new-tokens", "8", "--json", *extra)
+    got_ids = json.loads([l for l in p.stdout.splitlines() if l.strip().startswith("{")][-1])["ids"]
+    assert got_ids == ref(name).generate(ids, image(img), 8), got_ids
+
+
 @case
 def f32_tied_images_of_several_sizes():
     for img in IMAGES:
