@@ -66,8 +66,16 @@ def skip_unless_model_commands():
     d = os.path.join(WORK, "probe")
     if not os.path.exists(os.path.join(d, "config.json")):
         subprocess.run([PY, os.path.join(REPO, "tools", "gen_tiny_qwen.py"), d], check=True, capture_output=True)
-    p = subprocess.run([EXE, "model", "info", "--model", d], capture_output=True, text=True)
+    p = subprocess.run([EXE, "model", "info", "--model", d, "--json"], capture_output=True, text=True)
     if p.returncode == 0:
+        try:
+            info = json.loads(p.stdout)
+        except ValueError:
+            info = {}
+        if isinstance(info, dict) and "torch" in info and not info["torch"]:
+            print("SKIP: this affordance was built without libtorch (model info says torch: null); install "
+                  "libtorch-dev (tools/setup.sh) and configure with -DAFF_TORCH=on")
+            sys.exit(77)
         return
     out = (p.stdout + p.stderr).strip()
     if "torch" in out.lower():
