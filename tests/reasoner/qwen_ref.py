@@ -8,7 +8,7 @@ Needs Debian's python3 with python3-numpy and python3-pil only. It is a transcri
 project and reviewed step by step against Hugging Face transformers' code (the class or function each
 part follows is named in its docstring):
 - src/transformers/models/qwen2_vl/image_processing_qwen2_vl.py (smart_resize, Qwen2VLImageProcessor.
-  _preprocess), with transformers' image_transforms.rescale / normalize and PIL's resize;
+  _preprocess), with transformers' image_transforms.convert_to_rgb / rescale / normalize / resize (PIL);
 - src/transformers/models/qwen2_5_vl/modeling_qwen2_5_vl.py (stored version 00b676f8, v4.55-era):
   Qwen2_5_VisionPatchEmbed, Qwen2_5_VisionRotaryEmbedding, rot_pos_emb, get_window_index,
   Qwen2_5_VisionTransformerPretrainedModel.forward, Qwen2_5_VLVisionBlock / Qwen2_5_VLVisionAttention,
@@ -29,6 +29,10 @@ The input ids come from a file (as `affordance model forward --ids-out` writes t
 a bare list; a list of lists is a left-padded batch whose padding is the pad id of generation_config.json
 and whose rows are compared as a batch); the image-pad run must have exactly grid_t*grid_h*grid_w/4 ids.
 Logits are written as float32 .npy, [sequence, vocab] (a batch: [batch, sequence, vocab]).
+
+Also here: `--emulate bf16` (round where transformers' bf16 run rounds, to size the bf16 tolerance; not a
+parity target), bpe_encode_ascii() and chat_prompt() (an independent encoder for the tiny checkpoints'
+tokenizer.json on ASCII text, and the chat template's text, so tests know the ids the CLI must produce).
 """
 import argparse
 import json
@@ -548,7 +552,7 @@ class Reference:
         new, x, pos = [], x0, pos0
         eos = self.eos_ids()
         for _ in range(n_new):
-            logits = text_forward(self.W, self.cfg, x, pos, np.ones(x.shape[:2], dtype=np.int64))  # noqa
+            logits = text_forward(self.W, self.cfg, x, pos, np.ones(x.shape[:2], dtype=np.int64))
             tok = int(np.argmax(logits[0, -1]))
             new.append(tok)
             if tok in eos:
