@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Write a random Qwen2.5-VL checkpoint in the Hugging Face hub layout, for tests and benchmarks.
 
-    python3 tools/gen_tiny_qwen.py OUT_DIR [--seed 0] [--dtype f32|bf16] [--untied] [--shards N]
+    python3 tools/gen_tiny_qwen.py OUT_DIR [--seed 0] [--dtype f32|bf16|f16] [--untied] [--shards N]
                                    [--layout hub|new] [--config-layout flat|nested]
                                    [--min-pixels P] [--max-pixels P] [--vocab-size V]
     python3 tools/gen_tiny_qwen.py OUT_DIR --shape 7b       # 7B-shaped, bf16, 5 shards, ~16.6 GB (bench only)
@@ -34,7 +34,9 @@ checkpoints have more embedding rows than tokens).
 
 Weights are seeded normals scaled so activations stay O(1) (linear layers std 0.6/sqrt(fan_in), biases
 0.02, norms 1 + 0.1 N(0,1), embeddings 0.1): logits spread by about 1, so greedy tokens are not ties and
-a 1e-4 logits tolerance is meaningful. BF16 is rounded from the float32 draw to nearest-even.
+a 1e-4 logits tolerance is meaningful. BF16 is rounded from the float32 draw to nearest-even. The 7B
+shape takes its values from pooled draws (class Pooled; --pooled) so that 8.3 B numbers are written in
+about a minute; the tiny shape draws every value.
 
 The module is also imported by tests (tests/native/test_reasoner.py) and tools/parity_hf.py: generate()
 takes the same options as keyword arguments.
@@ -259,7 +261,7 @@ def config_json(shape, ids, tie, dtype, config_layout):
         "vision_token_id": ids["<|vision_pad|>"], "image_token_id": ids["<|image_pad|>"],
         "video_token_id": ids["<|video_pad|>"],
     }
-    torch_dtype = {"f32": "float32", "bf16": "bfloat16"}[dtype]
+    torch_dtype = {"f32": "float32", "bf16": "bfloat16", "f16": "float16"}[dtype]
     cfg = {"architectures": ["Qwen2_5_VLForConditionalGeneration"], "model_type": "qwen2_5_vl"}
     if config_layout == "flat":  # the hub files (transformers 4.41-era)
         cfg.update(text)
@@ -374,7 +376,7 @@ def f32_to_bf16_bits(x):
 # ---------------------------------------------------------------------------------------------------------
 # safetensors writer (ours, from the format spec)
 
-DTYPE_BYTES = {"F32": 4, "BF16": 2}
+DTYPE_BYTES = {"F32": 4, "BF16": 2, "F16": 2}
 
 
 def safetensors_header(entries, metadata=None):
@@ -396,10 +398,39 @@ def safetensors_header(entries, metadata=None):
 def encode(x32, dt):
     if dt == "F32":
         return np.ascontiguousarray(x32, dtype="<f4").tobytes()
+    if dt == "F16":  # numpy's float16 cast rounds to nearest-even
+        return np.ascontiguousarray(x32, dtype=np.float32).astype("<f2").tobytes()
     return f32_to_bf16_bits(x32).astype("<u2").tobytes()
 
 
-def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
+POOL = 4194301  # a prime: pooled chunks never line up with a row length
+
+
+class Pooled:
+    """Fast random values for the 7B shape (8.3 B numbers would take ~20 minutes to draw one by one on a
+    small CPU): per (kind, fan_in) one pool of POOL seeded normals, encoded once; every chunk is a slice
+    of it at a seeded random offset. Same distribution per tensor, values repeat only at random shifts."""
+
+    def __init__(self, rng, dt):
+        self.rng, self.dt, self.pools = rng, dt, {}
+
+    def pieces(self, shp, kind, count):
+        """The encoded bytes of count values, as memoryviews into the pool (written without a copy)."""
+        key = (kind, int(np.prod(shp[1:])) if kind == "w" else 0)
+        if key not in self.pools:
+            raw = np.frombuffer(encode(draw(self.rng, shp, kind, POOL), self.dt), np.uint8)
+            self.pools[key] = np.concatenate([raw, raw])  # a slice may wrap once
+        width = DTYPE_BYTES[self.dt]
+        out, left = [], count
+        while left > 0:
+            c = min(left, POOL)
+            start = int(self.rng.integers(POOL))
+            out.append(memoryview(self.pools[key][start * width:(start + c) * width]))
+            left -= c
+        return out
+
+
+def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None, pooled=False):
     """Draw each tensor in spec order (so the same seed gives the same values whatever the sharding) and
     write it, chunk by chunk, into its shard. Returns {name: file}."""
     sizes = [int(np.prod(s)) * DTYPE_BYTES[dt] for _, s, _ in specs]
@@ -418,6 +449,7 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
     n = len(groups)
     if n != n_shards:
         sys.exit(f"gen_tiny_qwen: cannot split {len(specs)} tensors into {n_shards} shards")
+    pool = Pooled(rng, dt) if pooled else None
     names = ["model.safetensors"] if n == 1 else [f"model-{k + 1:05d}-of-{n:05d}.safetensors" for k in range(n)]
     weight_map = {}
     for k, g in enumerate(groups):
@@ -435,7 +467,8 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
                 done = 0
                 while done < n_el:
                     c = min(chunk_elems, n_el - done)
-                    f.write(encode(draw(rng, shp, kind, c), dt))
+                    for piece in (pool.pieces(shp, kind, c) if pool else [encode(draw(rng, shp, kind, c), dt)]):
+                        f.write(piece)
                     done += c
                 weight_map[name] = names[k]
                 if log:
@@ -450,10 +483,13 @@ def write_shards(out_dir, specs, rng, dt, n_shards, chunk_elems, log=None):
 
 
 def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", config_layout="flat",
-             shape="tiny", min_pixels=3136, max_pixels=100352, vocab_size=None, log=None, chunk_elems=1 << 24):
-    """Write a checkpoint into out_dir (created). Returns a dict of facts (ids, sizes) for tests."""
-    if dtype not in ("f32", "bf16"):
-        raise ValueError(f"dtype must be f32 or bf16, not {dtype!r}")
+             shape="tiny", min_pixels=3136, max_pixels=100352, vocab_size=None, log=None, chunk_elems=1 << 24,
+             pooled=None):
+    """Write a checkpoint into out_dir (created). Returns a dict of facts (ids, sizes) for tests.
+    pooled (default: True for the 7b shape): fast pooled random values (class Pooled) instead of drawing
+    every value."""
+    if dtype not in ("f32", "bf16", "f16"):
+        raise ValueError(f"dtype must be f32, bf16 or f16, not {dtype!r}")
     if layout not in ("hub", "new"):
         raise ValueError(f"layout must be hub or new, not {layout!r}")
     if config_layout not in ("flat", "nested"):
@@ -472,7 +508,8 @@ def generate(out_dir, seed=0, dtype="f32", tie=None, shards=None, layout="hub", 
     os.makedirs(out_dir, exist_ok=True)
     rng = np.random.default_rng(seed)
     specs = tensor_specs(s, tie, layout)
-    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16"}[dtype], shards, chunk_elems, log)
+    pooled = (shape == "7b") if pooled is None else pooled
+    wm = write_shards(out_dir, specs, rng, {"f32": "F32", "bf16": "BF16", "f16": "F16"}[dtype], shards, chunk_elems, log, pooled)
     files = {
         "config.json": config_json(s, ids, tie, dtype, config_layout),
         "tokenizer.json": tok,
@@ -494,7 +531,7 @@ def main(argv=None):
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out_dir")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--dtype", choices=["f32", "bf16"], default=None, help="default f32 (tiny), bf16 (7b)")
+    ap.add_argument("--dtype", choices=["f32", "bf16", "f16"], default=None, help="default f32 (tiny), bf16 (7b)")
     ap.add_argument("--untied", action="store_true", help="write lm_head.weight (tie_word_embeddings false)")
     ap.add_argument("--tied", action="store_true", help="tie_word_embeddings true (the tiny default)")
     ap.add_argument("--shards", type=int, default=None, help="number of safetensors files (default 1; 7b: 5)")
@@ -506,6 +543,8 @@ def main(argv=None):
     ap.add_argument("--min-pixels", type=int, default=3136)
     ap.add_argument("--max-pixels", type=int, default=None, help="default 100352 (tiny), 12845056 (7b)")
     ap.add_argument("--vocab-size", type=int, default=None, help="embedding rows (default 608; 7b 152064)")
+    ap.add_argument("--pooled", choices=["auto", "on", "off"], default="auto",
+                    help="fast pooled random values (auto: on for --shape 7b only)")
     a = ap.parse_args(argv)
     if a.tied and a.untied:
         ap.error("--tied and --untied exclude each other")
@@ -517,7 +556,8 @@ def main(argv=None):
     log = (lambda n: print("  wrote", n, file=sys.stderr)) if a.shape == "7b" else None
     facts = generate(a.out_dir, seed=a.seed, dtype=dtype, tie=tie, shards=a.shards, layout=a.layout,
                      config_layout=a.config_layout, shape=a.shape, min_pixels=a.min_pixels,
-                     max_pixels=max_pixels, vocab_size=a.vocab_size, log=log)
+                     max_pixels=max_pixels, vocab_size=a.vocab_size, log=log,
+                     pooled=None if a.pooled == "auto" else a.pooled == "on")
     print(f"gen_tiny_qwen: {a.out_dir}: {facts['tensors']} tensors, {facts['parameters']} parameters, "
           f"{dtype}, {len(facts['files'])} file(s), vocab_size {facts['vocab_size']}")
 

@@ -16,7 +16,7 @@ What must hold (issue 12, "Done means"):
 - greedy `generate --json` ids equal the reference's greedy ids (which recompute the whole sequence each
   step, so this also checks the CLI's KV cache);
 - a BF16 checkpoint run in fp32 within 1e-4 of the reference on the same (BF16-rounded) weights; run in
-  bf16, within the looser bound BF16_MAX_ABS / BF16_MEAN_ABS below.
+  bf16, within BF16_FACTOR (4) times the distance of an emulated bf16 run from float64 (see below).
 
 Exits 77 (CTest: skipped) with a message when the CLI has no `model` command or was built without libtorch.
 """
@@ -37,10 +37,12 @@ from testlib import case, finish  # noqa: E402
 
 PY = sys.executable
 FP32_TOL = 1e-4
-# bf16 run (activations and weights in bfloat16, 8 mantissa bits) against the float64 reference: logits
-# here are O(1-3); a relative error of a few 2^-8 through 2 + 4 layers gives a few 1e-2 per logit.
+# bf16 run against the float64 reference: the reference run with bfloat16 rounding wherever a bf16 run of
+# transformers rounds (qwen_ref --emulate bf16) is measured first; the CLI may be at most BF16_FACTOR times
+# as far (max and mean |diff|) from float64, and never beyond BF16_MAX_ABS. (On the 150x97 case the
+# emulation is max 0.039, mean 0.0055 from float64, for logits of std 0.8.)
+BF16_FACTOR = 4.0
 BF16_MAX_ABS = 0.25
-BF16_MEAN_ABS = 0.05
 PROMPT = 'Please answer "what part of the mug can be held" with bboxs and points.'
 
 os.makedirs(WORK, exist_ok=True)
@@ -57,11 +59,23 @@ def run(*args, check=0):
 def skip_unless_model_commands():
     """`affordance model info` on a tiny checkpoint: exit 77 (skipped) when the CLI says it was built
     without libtorch or does not know the command; any other failure is a failure."""
+    h = subprocess.run([EXE, "--help"], capture_output=True, text=True)
+    if not any(l.split()[:1] == ["model"] for l in h.stdout.splitlines()):
+        print("SKIP: this affordance has no `model` command (issue 12's reasoner is not in this build)")
+        sys.exit(77)
     d = os.path.join(WORK, "probe")
     if not os.path.exists(os.path.join(d, "config.json")):
         subprocess.run([PY, os.path.join(REPO, "tools", "gen_tiny_qwen.py"), d], check=True, capture_output=True)
-    p = subprocess.run([EXE, "model", "info", "--model", d], capture_output=True, text=True)
+    p = subprocess.run([EXE, "model", "info", "--model", d, "--json"], capture_output=True, text=True)
     if p.returncode == 0:
+        try:
+            info = json.loads(p.stdout)
+        except ValueError:
+            info = {}
+        if isinstance(info, dict) and "torch" in info and not info["torch"]:
+            print("SKIP: this affordance was built without libtorch (model info says torch: null); install "
+                  "libtorch-dev (tools/setup.sh) and configure with -DAFF_TORCH=on")
+            sys.exit(77)
         return
     out = (p.stdout + p.stderr).strip()
     if "torch" in out.lower():
@@ -144,7 +158,9 @@ def forward(name, img, tag, dtype=None, prompt=PROMPT):
     return logits, ids, ids_out
 
 
-def check_structure(r, ids, img):
+def check_structure(r, ids, img, model_dir):
+    """The ids: the chat template's structure, the image-pad count of the image's grid, and exactly the
+    ids an independent BPE encoder (qwen_ref.bpe_encode_ascii) gives for the template's text."""
     cfg = r.cfg
     im_start = 579
     assert ids[0] == im_start, f"the ids must open with <|im_start|> ({im_start}): {ids[:5]}"
@@ -163,18 +179,63 @@ def check_structure(r, ids, img):
     assert tuple(grid) == GRIDS[img], (grid, GRIDS[img])
 
 
-def compare(name, img, dtype=None, tol=FP32_TOL):
+def check_ids(r, ids, img, model_dir):
+    check_structure(r, ids, img, model_dir)
+    n_pad = ids.count(r.cfg["image_token_id"]) if img else None
+    want = q.bpe_encode_ascii(q.chat_prompt(PROMPT, n_pad), os.path.join(model_dir, "tokenizer.json"))
+    assert ids == want, f"the CLI's ids differ from the chat template + BPE:\n got  {ids}\n want {want}"
+
+
+def compare(name, img, dtype=None, tol=FP32_TOL, mean_tol=None):
     logits, ids, _ = forward(name, img, img or "text", dtype)
     r = ref(name)
-    check_structure(r, ids, img)
+    check_ids(r, ids, img, ckpt(name))
     want = r.forward([ids], image(img) if img else None)[0][0]
     assert logits.dtype == np.float32 and logits.shape == want.shape, (logits.dtype, logits.shape, want.shape)
     diff = np.abs(logits.astype(np.float64) - want)
     at = np.unravel_index(int(np.argmax(diff)), diff.shape)
+    if callable(tol):  # a tolerance computed from the reference and the ids
+        tol, mean_tol = tol(r, ids, want)
     assert diff.max() <= tol, (f"{name} {img} {dtype or ''}: max |logits - reference| = {diff.max():.3g} at "
-                               f"position {at[0]} id {at[1]} (tolerance {tol}); mean {diff.mean():.3g}")
+                               f"position {at[0]} id {at[1]} (tolerance {tol:.3g}); mean {diff.mean():.3g}")
+    if mean_tol is not None:
+        assert diff.mean() <= mean_tol, f"{name} {img} {dtype}: mean |diff| {diff.mean():.3g} > {mean_tol:.3g}"
     print(f"     {name} {img or 'text-only'} {dtype or 'fp32'}: {len(ids)} ids, max abs diff {diff.max():.2e}")
     return diff
+
+
+def test_inputs(name, img, tag):
+    """The CLI's test-only inputs: the reference's ids (--ids) and pixel values (--pixels, --grid)."""
+    r = ref(name)
+    args, n_pad = [], None
+    if img:
+        _, grid, pv = r.image_features(image(img))
+        n_pad = grid[0] * grid[1] * grid[2] // 4
+        pix = os.path.join(WORK, f"{name}_{tag}_pixels.npy")
+        np.save(pix, pv)
+        args += ["--pixels", pix, "--grid", ",".join(map(str, grid))]
+    ids = q.bpe_encode_ascii(q.chat_prompt(PROMPT, n_pad), os.path.join(ckpt(name), "tokenizer.json"))
+    ids_path = os.path.join(WORK, f"{name}_{tag}_in.json")
+    with open(ids_path, "w") as f:
+        json.dump({"ids": ids}, f)
+    return ["--ids", ids_path] + args, ids
+
+
+@case
+def cli_forward_and_generate_on_reference_inputs():
+    # the commands themselves (.npy and JSON outputs, greedy stop) on the reference's own ids and pixel
+    # values, i.e. without the C++ tokenizer and image processor
+    name, img = "f32_untied", "odd150x97"
+    extra, ids = test_inputs(name, img, "testin")
+    out = os.path.join(WORK, "testin.npy")
+    run("model", "forward", "--model", ckpt(name), "--out", out, *extra)
+    got = np.load(out)
+    want = ref(name).forward([ids], image(img))[0][0]
+    assert got.dtype == np.float32 and got.shape == want.shape, (got.dtype, got.shape, want.shape)
+    assert np.abs(got - want).max() <= FP32_TOL, np.abs(got - want).max()
+    p = run("model", "generate", "--model", ckpt(name), "--max-new-tokens", "8", "--json", *extra)
+    got_ids = json.loads([l for l in p.stdout.splitlines() if l.strip().startswith("{")][-1])["ids"]
+    assert got_ids == ref(name).generate(ids, image(img), 8), got_ids
 
 
 @case
@@ -207,8 +268,14 @@ def bf16_checkpoint_in_fp32():
 
 @case
 def bf16_checkpoint_in_bf16():
-    diff = compare("bf16", "odd150x97", "bf16", tol=BF16_MAX_ABS)
-    assert diff.mean() <= BF16_MEAN_ABS, f"mean |diff| {diff.mean():.3g} > {BF16_MEAN_ABS}"
+    def bf16_tol(r, ids, want):
+        em = q.Reference(ckpt("bf16"), emulate="bf16").forward([ids], image("odd150x97"))[0][0]
+        d = np.abs(em - want)
+        print(f"     bf16 emulation vs float64: max {d.max():.3g}, mean {d.mean():.3g}")
+        assert d.max() < BF16_MAX_ABS / BF16_FACTOR, "the checkpoint's logits are too ill-conditioned for bf16"
+        return BF16_FACTOR * d.max(), BF16_FACTOR * d.mean()
+
+    compare("bf16", "odd150x97", "bf16", tol=bf16_tol)
 
 
 @case

@@ -8,7 +8,7 @@ Needs Debian's python3 with python3-numpy and python3-pil only. It is a transcri
 project and reviewed step by step against Hugging Face transformers' code (the class or function each
 part follows is named in its docstring):
 - src/transformers/models/qwen2_vl/image_processing_qwen2_vl.py (smart_resize, Qwen2VLImageProcessor.
-  _preprocess), with transformers' image_transforms.rescale / normalize and PIL's resize;
+  _preprocess), with transformers' image_transforms.convert_to_rgb / rescale / normalize / resize (PIL);
 - src/transformers/models/qwen2_5_vl/modeling_qwen2_5_vl.py (stored version 00b676f8, v4.55-era):
   Qwen2_5_VisionPatchEmbed, Qwen2_5_VisionRotaryEmbedding, rot_pos_emb, get_window_index,
   Qwen2_5_VisionTransformerPretrainedModel.forward, Qwen2_5_VLVisionBlock / Qwen2_5_VLVisionAttention,
@@ -29,6 +29,10 @@ The input ids come from a file (as `affordance model forward --ids-out` writes t
 a bare list; a list of lists is a left-padded batch whose padding is the pad id of generation_config.json
 and whose rows are compared as a batch); the image-pad run must have exactly grid_t*grid_h*grid_w/4 ids.
 Logits are written as float32 .npy, [sequence, vocab] (a batch: [batch, sequence, vocab]).
+
+Also here: `--emulate bf16` (round where transformers' bf16 run rounds, to size the bf16 tolerance; not a
+parity target), bpe_encode_ascii() and chat_prompt() (an independent encoder for the tiny checkpoints'
+tokenizer.json on ASCII text, and the chat template's text, so tests know the ids the CLI must produce).
 """
 import argparse
 import json
@@ -144,8 +148,8 @@ def process_image(path, pp):
     from PIL import Image
     img = Image.open(path)
     img.load()
-    if img.mode != "RGB":
-        img = img.convert("RGB")  # our test images are RGB or grey (no alpha: HF composites alpha on white)
+    if img.mode != "RGB":  # image_transforms.convert_to_rgb: PIL's convert("RGB"), which drops alpha (the
+        img = img.convert("RGB")  # white compositing is only in some models' own copies, e.g. idefics2)
     patch = pp.get("patch_size", 14)
     merge = pp.get("merge_size", 2)
     tps = pp.get("temporal_patch_size", 2)
@@ -172,27 +176,43 @@ def process_image(path, pp):
 
 
 # ---------------------------------------------------------------------------------------------------------
-# Shared pieces
+# Shared pieces. rd() is where a bf16 run of transformers rounds a result to bfloat16 (each op's output in
+# the activation dtype); in the default float64 mode it does nothing. The bf16 emulation only estimates
+# how far a bf16 implementation may be from float64 (to state the bf16 tolerance); it is not a parity
+# target, since the order of a bf16 matmul's accumulation is not specified.
+
+_ROUND = [None]
+
+
+def round_bf16(x):
+    """float64 -> bfloat16 (nearest-even, through float32) -> float64."""
+    u = np.ascontiguousarray(x, dtype=np.float32).view(np.uint32).astype(np.uint64)
+    u = ((u + 0x7FFF + ((u >> 16) & 1)) >> 16) << 16
+    return u.astype(np.uint32).view(np.float32).astype(F64)
+
+
+def rd(x):
+    return x if _ROUND[0] is None else _ROUND[0](x)
 
 
 def rms_norm(x, w, eps):
-    """Qwen2RMSNorm: x * rsqrt(mean(x^2) + eps), times the weight."""
-    return w * (x / np.sqrt(np.mean(x * x, axis=-1, keepdims=True) + eps))
+    """Qwen2RMSNorm: x * rsqrt(mean(x^2) + eps) in float32, cast to the input dtype, times the weight."""
+    return rd(w * rd(x / np.sqrt(np.mean(x * x, axis=-1, keepdims=True) + eps)))
 
 
 def silu(x):
-    return x / (1.0 + np.exp(-x))
+    return rd(x / (1.0 + np.exp(-x)))
 
 
 def gelu_erf(x):
     """nn.GELU() (approximate='none'): x/2 (1 + erf(x/sqrt 2))."""
     erf = np.vectorize(math.erf, otypes=[F64])
-    return 0.5 * x * (1.0 + erf(x / math.sqrt(2.0)))
+    return rd(0.5 * x * (1.0 + erf(x / math.sqrt(2.0))))
 
 
 def linear(x, w, b=None):
     y = x @ w.T
-    return y if b is None else y + b
+    return rd(y if b is None else y + b)
 
 
 def rotate_half(x):
@@ -201,9 +221,10 @@ def rotate_half(x):
 
 
 def softmax(x):
+    """softmax in float32 (dtype=torch.float32 in eager_attention_forward), cast to the query's dtype."""
     m = np.max(x, axis=-1, keepdims=True)
     e = np.exp(x - m)
-    return e / np.sum(e, axis=-1, keepdims=True)
+    return rd(e / np.sum(e, axis=-1, keepdims=True))
 
 
 def inv_freq_f32(dim, theta):
@@ -279,13 +300,13 @@ def vision_attention(x, W, p, heads, cu, cos, sin):
     qkv = linear(x, W[p + "qkv.weight"], W[p + "qkv.bias"]).reshape(n, 3, heads, hd).transpose(1, 0, 2, 3)
     q, k, v = qkv[0], qkv[1], qkv[2]  # [n, heads, hd]
     c, s = cos[:, None, :], sin[:, None, :]
-    q = q * c + rotate_half(q) * s
-    k = k * c + rotate_half(k) * s
+    q = rd(q * c + rotate_half(q) * s)  # apply_rotary_pos_emb_vision: float32 math, cast back
+    k = rd(k * c + rotate_half(k) * s)
     out = np.empty_like(q)
     for a, b in zip(cu[:-1], cu[1:]):
         qs, ks, vs = (t[a:b].transpose(1, 0, 2) for t in (q, k, v))  # [heads, len, hd]
-        w = softmax(qs @ ks.transpose(0, 2, 1) * hd ** -0.5)
-        out[a:b] = (w @ vs).transpose(1, 0, 2)
+        w = softmax(rd(rd(qs @ ks.transpose(0, 2, 1)) * hd ** -0.5))
+        out[a:b] = rd(w @ vs).transpose(1, 0, 2)
     return linear(out.reshape(n, d), W[p + "proj.weight"], W[p + "proj.bias"])
 
 
@@ -300,7 +321,7 @@ def vision_forward(W, vc, pixel_values, grid_thw):
     # Qwen2_5_VisionPatchEmbed: Conv3d with kernel = stride = (T, P, P) over one patch = a matmul with the
     # flattened kernel (its (c, t, py, px) order is the processor's column order)
     wpe = W["visual.patch_embed.proj.weight"]
-    x = pixel_values.astype(F64) @ wpe.reshape(wpe.shape[0], -1).T
+    x = rd(rd(pixel_values.astype(F64)) @ wpe.reshape(wpe.shape[0], -1).T)
     rot = vision_rotary(grid_thw, merge, hd)
     window_index, cu_window = get_window_index(grid_thw, vc.get("window_size", 112), merge, patch)
     cu_window = unique_consecutive(cu_window)
@@ -317,12 +338,12 @@ def vision_forward(W, vc, pixel_values, grid_thw):
     for j in range(vc["depth"]):
         p = f"visual.blocks.{j}."
         cu = cu_full if j in full else cu_window
-        x = x + vision_attention(rms_norm(x, W[p + "norm1.weight"], 1e-6), W, p + "attn.", heads, cu, cos, sin)
+        x = rd(x + vision_attention(rms_norm(x, W[p + "norm1.weight"], 1e-6), W, p + "attn.", heads, cu, cos, sin))
         hn = rms_norm(x, W[p + "norm2.weight"], 1e-6)
         m = p + "mlp."
-        x = x + linear(silu(linear(hn, W[m + "gate_proj.weight"], W[m + "gate_proj.bias"]))
-                       * linear(hn, W[m + "up_proj.weight"], W[m + "up_proj.bias"]),
-                       W[m + "down_proj.weight"], W[m + "down_proj.bias"])
+        x = rd(x + linear(rd(silu(linear(hn, W[m + "gate_proj.weight"], W[m + "gate_proj.bias"]))
+                                 * linear(hn, W[m + "up_proj.weight"], W[m + "up_proj.bias"])),
+                              W[m + "down_proj.weight"], W[m + "down_proj.bias"]))
     # Qwen2_5_VLPatchMerger: ln_q, 4 consecutive rows concatenated, Linear -> GELU(erf) -> Linear
     x = rms_norm(x, W["visual.merger.ln_q.weight"], 1e-6).reshape(n // unit, unit * hv)
     x = linear(gelu_erf(linear(x, W["visual.merger.mlp.0.weight"], W["visual.merger.mlp.0.bias"])),
@@ -417,7 +438,7 @@ def text_forward(W, cfg, embeds, positions, attention_mask):
     rs = cfg.get("rope_scaling") or {}
     section = rs.get("mrope_section")
     cos, sin = text_rotary(positions, hd, cfg.get("rope_theta", 10000.0))
-    cos, sin = mrope_select(cos, section), mrope_select(sin, section)  # [B, L, hd]
+    cos, sin = rd(mrope_select(cos, section)), rd(mrope_select(sin, section))  # [B, L, hd], activation dtype
     cos, sin = cos[:, None], sin[:, None]  # [B, 1, L, hd]
     causal = np.tril(np.ones((L, L), dtype=bool))
     allowed = causal[None] & (np.asarray(attention_mask)[:, None, :] == 1)  # [B, Lq, Lk]
@@ -430,32 +451,52 @@ def text_forward(W, cfg, embeds, positions, attention_mask):
         q = linear(hn, W[a + "q_proj.weight"], W[a + "q_proj.bias"]).reshape(B, L, nh, hd).transpose(0, 2, 1, 3)
         k = linear(hn, W[a + "k_proj.weight"], W[a + "k_proj.bias"]).reshape(B, L, nkv, hd).transpose(0, 2, 1, 3)
         v = linear(hn, W[a + "v_proj.weight"], W[a + "v_proj.bias"]).reshape(B, L, nkv, hd).transpose(0, 2, 1, 3)
-        q = q * cos + rotate_half(q) * sin
-        k = k * cos + rotate_half(k) * sin
+        q = rd(rd(q * cos) + rd(rotate_half(q) * sin))  # apply_multimodal_rotary_pos_emb: activation dtype
+        k = rd(rd(k * cos) + rd(rotate_half(k) * sin))
         k = np.repeat(k, nh // nkv, axis=1)  # repeat_kv: kv head g serves query heads g*rep .. g*rep+rep-1
         v = np.repeat(v, nh // nkv, axis=1)
-        w = softmax(q @ k.transpose(0, 1, 3, 2) * hd ** -0.5 + bias)
-        o = (w @ v).transpose(0, 2, 1, 3).reshape(B, L, nh * hd)
-        x = x + linear(o, W[a + "o_proj.weight"])
+        w = softmax(rd(rd(q @ k.transpose(0, 1, 3, 2)) * hd ** -0.5) + bias)
+        o = rd(w @ v).transpose(0, 2, 1, 3).reshape(B, L, nh * hd)
+        x = rd(x + linear(o, W[a + "o_proj.weight"]))
         hn = rms_norm(x, W[p + "post_attention_layernorm.weight"], eps)
         m = p + "mlp."
-        x = x + linear(silu(linear(hn, W[m + "gate_proj.weight"])) * linear(hn, W[m + "up_proj.weight"]),
-                       W[m + "down_proj.weight"])
+        x = rd(x + linear(rd(silu(linear(hn, W[m + "gate_proj.weight"])) * linear(hn, W[m + "up_proj.weight"])),
+                          W[m + "down_proj.weight"]))
     x = rms_norm(x, W["model.norm.weight"], eps)
     head = W.get("lm_head.weight")
     if head is None:
         if not cfg.get("tie_word_embeddings", False):
             raise ValueError("lm_head.weight is missing and tie_word_embeddings is false")
         head = W["model.embed_tokens.weight"]
-    return x @ head.T
+    return rd(x @ head.T)
 
 
 class Reference:
     """A loaded checkpoint. forward(ids, image) -> logits; generate(ids, image, n) -> new ids."""
 
-    def __init__(self, model_dir):
+    def __init__(self, model_dir, emulate=None):
+        """emulate "bf16": round where a bf16 run rounds (weights must then be bf16 values: a BF16
+        checkpoint, or they are rounded here), see rd()."""
         self.cfg, self.vc, self.W, self.pp, self.gen = load_checkpoint(model_dir)
+        if emulate not in (None, "bf16"):
+            raise ValueError(f"emulate: None or 'bf16', not {emulate!r}")
+        self.round = round_bf16 if emulate == "bf16" else None
+        if self.round is not None:
+            self.W = {k: self.round(v) for k, v in self.W.items()}
         self._vis_cache = {}
+
+    def __getattribute__(self, name):  # every public method runs with this reference's rounding
+        attr = object.__getattribute__(self, name)
+        if name in ("image_features", "embed", "forward", "generate") and callable(attr):
+            def wrapped(*a, **k):
+                prev = _ROUND[0]
+                _ROUND[0] = object.__getattribute__(self, "round")
+                try:
+                    return attr(*a, **k)
+                finally:
+                    _ROUND[0] = prev
+            return wrapped
+        return attr
 
     def image_features(self, image_path):
         if image_path not in self._vis_cache:
@@ -523,6 +564,68 @@ class Reference:
         return new
 
 
+# ---------------------------------------------------------------------------------------------------------
+# A small BPE encoder for the tiny checkpoints' tokenizer.json (ASCII text only), to know what ids the
+# CLI must produce for a prompt without using the C++ tokenizer
+
+
+def _byte_chars():
+    bs = list(range(ord("!"), ord("~") + 1)) + list(range(0xA1, 0xAD)) + list(range(0xAE, 0x100))
+    cs, n = bs[:], 0
+    for b in range(256):
+        if b not in bs:
+            bs.append(b)
+            cs.append(256 + n)
+            n += 1
+    return {b: chr(c) for b, c in zip(bs, cs)}
+
+
+def bpe_encode_ascii(text, tokenizer_json):
+    """HF's encode for a Qwen2-style tokenizer.json on ASCII text: added tokens split out first (whole
+    strings, longest first), then the Qwen2 split rule (for ASCII: \\p{L} = [A-Za-z], \\p{N} = [0-9]),
+    the byte-level alphabet, and BPE merging the lowest-ranked adjacent pair until none applies."""
+    import re
+    if any(ord(ch) > 127 for ch in text):
+        raise ValueError("bpe_encode_ascii takes ASCII text only")
+    with open(tokenizer_json, encoding="utf-8") as f:
+        tok = json.load(f)
+    vocab = tok["model"]["vocab"]
+    ranks = {}
+    for i, m in enumerate(tok["model"]["merges"]):
+        a, b = m if isinstance(m, list) else m.split(" ")
+        ranks[(a, b)] = i
+    added = {t["content"]: t["id"] for t in tok["added_tokens"]}
+    split = re.compile(r"'(?:[sS]|[tT]|[rR][eE]|[vV][eE]|[mM]|[lL][lL]|[dD])|[^\r\nA-Za-z0-9]?[A-Za-z]+|[0-9]|"
+                       r" ?[^\sA-Za-z0-9]+[\r\n]*|\s*[\r\n]+|\s+(?!\S)|\s+")
+    byte_char = _byte_chars()
+    alt = "|".join(re.escape(t) for t in sorted(added, key=len, reverse=True))
+    ids = []
+    for seg in re.split("(" + alt + ")", text):
+        if not seg:
+            continue
+        if seg in added:
+            ids.append(added[seg])
+            continue
+        for piece in split.findall(seg):
+            sym = [byte_char[b] for b in piece.encode("utf-8")]
+            while len(sym) > 1:
+                best = min(range(len(sym) - 1), key=lambda i: ranks.get((sym[i], sym[i + 1]), 1 << 30))
+                if (sym[best], sym[best + 1]) not in ranks:
+                    break
+                sym = sym[:best] + [sym[best] + sym[best + 1]] + sym[best + 2:]
+            ids.extend(vocab[x] for x in sym)
+    return ids
+
+
+def chat_prompt(user_text, n_image_pad=None, system="You are a helpful assistant."):
+    """The Qwen2.5-VL chat template's text for one user turn (list content: the image, then the text) and
+    the generation prompt, the image pad expanded to n_image_pad copies (ref: chat_template.json of
+    Qwen2.5-VL-Instruct; Qwen2_5_VLProcessor's expansion)."""
+    img = "" if n_image_pad is None else "<|vision_start|>" + "<|image_pad|>" * n_image_pad + "<|vision_end|>"
+    return (f"<|im_start|>system\n{system}<|im_end|>\n<|im_start|>user\n{img}{user_text}<|im_end|>\n"
+            f"<|im_start|>assistant\n")
+
+
 def read_ids(path):
     with open(path) as f:
         obj = json.load(f)
@@ -551,8 +654,10 @@ def main(argv=None):
     ap.add_argument("--out", default=None, help="logits .npy (float32)")
     ap.add_argument("--generate", type=int, default=0, metavar="N", help="greedy new ids (one sequence)")
     ap.add_argument("--gen-out", default=None, help='write {"ids": [...]} of the new tokens here')
+    ap.add_argument("--emulate", choices=["bf16"], default=None,
+                    help="round where a bf16 run rounds (an estimate of bf16 error, not a parity target)")
     a = ap.parse_args(argv)
-    ref = Reference(a.model)
+    ref = Reference(a.model, a.emulate)
     ids = read_ids(a.ids)
     batch = isinstance(ids[0], list)
     rows = ids if batch else [ids]

@@ -277,6 +277,15 @@ def bf16_rounding_and_widening_against_torch():
         assert (t.float().numpy().astype(np.float64) == back).all()
 
 
+@case
+def f16_encoding_against_torch():
+    x = np.random.default_rng(11).standard_normal(5000).astype(np.float32)
+    back = q._widen(gen.encode(x, "F16"), "F16", [len(x)])
+    assert np.abs(back - x).max() <= np.abs(x).max() * 2 ** -11 and (back != x).any()
+    if torch is not None:
+        assert (torch.from_numpy(x).half().double().numpy() == back).all()
+
+
 def safetensors_entries(path):
     with open(path, "rb") as f:
         data = f.read()
@@ -363,6 +372,13 @@ def generator_streams_in_chunks_and_shards_keep_values():
         assert f1.read() == f2.read()
     wa, wc = q.Reference(a).W, q.Reference(c).W
     assert wa.keys() == wc.keys() and all((wa[k] == wc[k]).all() for k in wa)
+    # pooled values (the 7B mode's fast path), on the tiny shape: valid files, the same spreads
+    p = os.path.join(WORK, "chunk_pooled")
+    gen.generate(p, seed=9, dtype="bf16", pooled=True)
+    wp = q.Reference(p).W
+    assert abs(wp["model.embed_tokens.weight"].std() / 0.1 - 1) < 0.1
+    assert abs(wp["visual.patch_embed.proj.weight"].std() * np.sqrt(1176) / 0.6 - 1) < 0.1
+    assert abs(wp["model.norm.weight"].mean() - 1) < 0.1
     # the 7B shape's tensor list (not written): 8.29 B parameters (ref: the team's notes, from the shapes)
     n = sum(int(np.prod(s)) for _, s, _ in gen.tensor_specs(gen.SHAPE_7B, False, "hub"))
     assert abs(n - 8.292e9) < 0.001e9, n
@@ -389,6 +405,41 @@ def parity_script_without_transformers():
     want = ("<|im_start|>system\nYou are a helpful assistant.<|im_end|>\n<|im_start|>user\n<|vision_start|>"
             "<|image_pad|><|image_pad|><|vision_end|>" + parity_hf.PROMPT + "<|im_end|>\n<|im_start|>assistant\n")
     assert parity_hf.chat_text(2) == want
+
+
+@case
+def bpe_encoder_hand_cases():
+    path = os.path.join(WORK, "gen_tied", "tokenizer.json")
+    vocab = json.load(open(path))["model"]["vocab"]
+    # digits one at a time ('3' is byte 51, id 51 - 33 = 18, as in Qwen2's own vocabulary)
+    assert q.bpe_encode_ascii("3333", path) == [18, 18, 18, 18]
+    # merges 0..3 learned here are t+h, Ġ+th, i+n, Ġth+e: " the" is one token, "the" two ("th", "e")
+    assert q.bpe_encode_ascii(" the", path) == [vocab["Ġthe"]]
+    assert q.bpe_encode_ascii("the", path) == [vocab["th"], vocab["e"]]
+    # added tokens split out first; "it" (no merge makes it) is i, t; the contraction 's is its own piece
+    # (a learned token); "\n\n" is one newline-run piece with no merge: two Ċ (198)
+    assert "it" not in vocab and "ĊĊ" not in vocab
+    got = q.bpe_encode_ascii("<|im_start|>it's\n\n<|image_pad|>", path)
+    assert got == [579, vocab["i"], vocab["t"], vocab["'s"], 198, 198, 590], got
+
+
+@case
+def bf16_emulation_rounds_and_stays_close():
+    x = np.random.default_rng(10).standard_normal(1000)
+    r = q.round_bf16(x)
+    if torch is not None:
+        assert (torch.from_numpy(x).float().to(torch.bfloat16).double().numpy() == r).all()
+    assert np.abs(r - x).max() <= np.abs(x).max() * 2 ** -8 and (r != x).any()
+    d = os.path.join(WORK, "gen_bf16")
+    if not os.path.exists(os.path.join(d, "config.json")):
+        gen.generate(d, seed=13, tie=False, dtype="bf16")
+    ids = [579, 100, 200, 300, 400, 500, 580, 579, 60, 70]
+    a = q.Reference(d).forward([ids])[0]
+    b = q.Reference(d, emulate="bf16").forward([ids])[0]
+    a2 = q.Reference(d).forward([ids])[0]  # the emulation does not leak into other references
+    assert (a == a2).all()
+    diff = np.abs(a - b)
+    assert 1e-4 < diff.max() < 0.1, diff.max()  # active, and small against logits of spread ~1
 
 
 def tiny_ref():
