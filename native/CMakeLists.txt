@@ -55,3 +55,6 @@ target_link_libraries(affordance PRIVATE aff_review aff_net aff_native)
 target_include_directories(affordance SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 
 add_subdirectory(python)
+
+# `affordance tokenize` (cli/tokenize_cmd.cpp) over tasks/tokenize (loaders other commands reuse).
+target_sources(aff_native PRIVATE tasks/tokenize.cpp cli/tokenize_cmd.cpp)

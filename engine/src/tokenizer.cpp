@@ -35,6 +35,7 @@ struct tokenizer_data {
     std::unordered_map<uint64_t, merge_info> merges;  // (left id << 32 | right id) -> rank, merged id
     int32_t byte_id[256] = {};                        // id of each byte's bytes_to_unicode symbol
     std::vector<added_token> added;                   // sorted by content length, longest first
+    bool added_first[2][256] = {};                    // [normalized][byte]: some added token starts with it
     bool nfc = false;
     bool ignore_merges = false;
 
@@ -277,7 +278,12 @@ bool is_space_at(std::string_view s, size_t i, size_t& len) {
 void split_added(const tokenizer_data& d, std::string_view text, bool want_normalized, std::vector<segment>& out) {
     size_t start = 0;  // start of the pending text segment
     size_t i = 0;
+    const bool* first = d.added_first[want_normalized ? 1 : 0];
     while (i < text.size()) {
+        if (!first[static_cast<unsigned char>(text[i])]) {
+            ++i;
+            continue;
+        }
         const detail::added_token* hit = nullptr;
         for (const auto& a : d.added) {  // longest first
             if (a.normalized != want_normalized) continue;
@@ -537,6 +543,7 @@ status load_added(const json& root, const std::string& file, tokenizer_data& d) 
         d.id_to_token[a.id] = a.content;
         d.id_kind[a.id] = a.special ? 3 : 2;
         d.token_to_id[a.content] = a.id;
+        d.added_first[a.normalized ? 1 : 0][static_cast<unsigned char>(a.content[0])] = true;
         d.added.push_back(std::move(a));
     }
     std::stable_sort(d.added.begin(), d.added.end(),

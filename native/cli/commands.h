@@ -21,5 +21,6 @@ void infer_register(CLI::App& app, int& exit_code);    // net/infer_cmd.cpp
 void judge_register(CLI::App& app, int& exit_code);    // net/judge_cmd.cpp
 void rewrite_register(CLI::App& app, int& exit_code);  // net/rewrite_cmd.cpp
 void engine_register(CLI::App& app, int& exit_code);   // net/engine_cmd.cpp
+void tokenize_register(CLI::App& app, int& exit_code);  // cli/tokenize_cmd.cpp
 
 }  // namespace aff::cli

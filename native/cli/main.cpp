@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
     aff::cli::engine_register(app, exit_code);
     aff::cli::rewrite_register(app, exit_code);
     aff::cli::stats_register(app, exit_code);
+    aff::cli::tokenize_register(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
