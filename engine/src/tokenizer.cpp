@@ -90,25 +90,22 @@ std::string json_text_of(const json& v) {
 
 // --- the Qwen2 split --------------------------------------------------------------------------------
 
-struct cp_seq {
-    std::vector<uint32_t> cp;
-    std::vector<uint8_t> fl;     // unicode flags
-    std::vector<size_t> offset;  // byte offset of each code point; offset[n] = text size
-};
-
-void decode_seq(std::string_view text, cp_seq& s) {
-    s.cp.clear();
-    s.fl.clear();
-    s.offset.clear();
-    for (size_t i = 0; i < text.size();) {
-        size_t len;
-        uint32_t c = detail::utf8_next(text, i, len);
-        s.cp.push_back(c);
-        s.fl.push_back(c == detail::k_invalid_cp ? 0 : detail::unicode_flags(c));
-        s.offset.push_back(i);
-        i += len;
+// Decodes the character at s[i] (len = its byte length); an invalid byte is an "other" character.
+inline uint8_t flags_at(std::string_view s, size_t i, size_t& len, uint32_t& cp) {
+    unsigned char b = static_cast<unsigned char>(s[i]);
+    if (b < 0x80) {
+        len = 1;
+        cp = b;
+    } else {
+        cp = detail::utf8_next(s, i, len);
+        if (cp == detail::k_invalid_cp) return 0;
     }
-    s.offset.push_back(text.size());
+    return detail::unicode_flags(cp);
+}
+inline uint8_t flags_at(std::string_view s, size_t i) {
+    size_t len;
+    uint32_t cp;
+    return flags_at(s, i, len, cp);
 }
 
 uint32_t fold_ascii(uint32_t c) {
@@ -117,66 +114,80 @@ uint32_t fold_ascii(uint32_t c) {
     return c;
 }
 
-// The end (code point index) of the match that starts at i. Mirrors the alternatives of the pattern
-// in order; the first that matches wins (regex alternation), each with its own backtracking.
-size_t split_match(const cp_seq& s, size_t i) {
-    const size_t n = s.cp.size();
-    const auto letter = [&](size_t k) { return (s.fl[k] & detail::k_uc_letter) != 0; };
-    const auto number = [&](size_t k) { return (s.fl[k] & detail::k_uc_number) != 0; };
-    const auto space = [&](size_t k) { return (s.fl[k] & detail::k_uc_space) != 0; };
-    const auto newline = [&](size_t k) { return s.cp[k] == '\r' || s.cp[k] == '\n'; };
-    const auto other = [&](size_t k) { return !letter(k) && !number(k) && !space(k); };
+constexpr uint8_t k_letter = detail::k_uc_letter, k_number = detail::k_uc_number, k_space = detail::k_uc_space;
+inline bool is_other(uint8_t f) { return (f & (k_letter | k_number | k_space)) == 0; }
+inline bool is_newline(uint32_t c) { return c == '\r' || c == '\n'; }
+
+// The end (byte offset) of the match that starts at byte i < s.size(). Mirrors the pattern's
+// alternatives in order; the first that matches wins (regex alternation), each with its own backtracking.
+size_t split_match(std::string_view s, size_t i) {
+    const size_t n = s.size();
+    size_t l0;
+    uint32_t c0;
+    const uint8_t f0 = flags_at(s, i, l0, c0);
+    const size_t i1 = i + l0;
     // 1. (?i:'s|'t|'re|'ve|'m|'ll|'d)
-    if (s.cp[i] == '\'' && i + 1 < n) {
-        uint32_t a = fold_ascii(s.cp[i + 1]);
-        if (a == 's' || a == 't' || a == 'm' || a == 'd') return i + 2;
-        if (i + 2 < n) {
-            uint32_t b = fold_ascii(s.cp[i + 2]);
-            if ((a == 'r' && b == 'e') || (a == 'v' && b == 'e') || (a == 'l' && b == 'l')) return i + 3;
+    if (c0 == '\'' && i1 < n) {
+        size_t l1, l2;
+        uint32_t a, b;
+        flags_at(s, i1, l1, a);
+        a = fold_ascii(a);
+        if (a == 's' || a == 't' || a == 'm' || a == 'd') return i1 + l1;
+        const size_t i2 = i1 + l1;
+        if (i2 < n) {
+            flags_at(s, i2, l2, b);
+            b = fold_ascii(b);
+            if ((a == 'r' && b == 'e') || (a == 'v' && b == 'e') || (a == 'l' && b == 'l')) return i2 + l2;
         }
     }
     // 2. [^\r\n\p{L}\p{N}]?\p{L}+
     {
         size_t k = i;
-        if (!letter(i) && !newline(i) && !number(i) && i + 1 < n && letter(i + 1)) k = i + 1;
-        if (letter(k)) {
-            while (k < n && letter(k)) ++k;
+        if (!(f0 & (k_letter | k_number)) && !is_newline(c0) && i1 < n && (flags_at(s, i1) & k_letter)) k = i1;
+        if (k != i || (f0 & k_letter)) {
+            while (k < n) {
+                size_t l;
+                uint32_t c;
+                if (!(flags_at(s, k, l, c) & k_letter)) break;
+                k += l;
+            }
             return k;
         }
     }
     // 3. \p{N}
-    if (number(i)) return i + 1;
+    if (f0 & k_number) return i1;
     // 4. ' '?[^\s\p{L}\p{N}]+[\r\n]*
     {
         size_t k = i;
-        if (s.cp[i] == ' ' && i + 1 < n && other(i + 1)) k = i + 1;
-        if (other(k)) {
-            while (k < n && other(k)) ++k;
-            while (k < n && newline(k)) ++k;
+        if (c0 == ' ' && i1 < n && is_other(flags_at(s, i1))) k = i1;
+        if (k != i || is_other(f0)) {
+            while (k < n) {
+                size_t l;
+                uint32_t c;
+                if (!is_other(flags_at(s, k, l, c))) break;
+                k += l;
+            }
+            while (k < n && is_newline(static_cast<unsigned char>(s[k]))) ++k;
             return k;
         }
     }
     // Only whitespace is left: every other character matched one of the above.
-    size_t e = i;
-    while (e < n && space(e)) ++e;
+    size_t e = i, last_newline_end = 0, last_start = i;
+    while (e < n) {
+        size_t l;
+        uint32_t c;
+        if (!(flags_at(s, e, l, c) & k_space)) break;
+        if (is_newline(c)) last_newline_end = e + l;
+        last_start = e;
+        e += l;
+    }
     // 5. \s*[\r\n]+ : the whitespace run up to and including its last \r or \n.
-    for (size_t k = e; k > i; --k)
-        if (newline(k - 1)) return k;
+    if (last_newline_end) return last_newline_end;
     // 6. \s+(?!\S) : the whole run at the end of the text, else all but its last character.
     if (e == n) return e;
-    if (e - i >= 2) return e - 1;
+    if (last_start > i) return last_start;
     // 7. \s+
     return e;
-}
-
-void split_into(std::string_view text, cp_seq& s, std::vector<std::string_view>& out) {
-    decode_seq(text, s);
-    size_t i = 0;
-    while (i < s.cp.size()) {
-        size_t j = split_match(s, i);
-        out.push_back(text.substr(s.offset[i], s.offset[j] - s.offset[i]));
-        i = j;
-    }
 }
 
 // --- BPE ------------------------------------------------------------------------------------------
@@ -255,10 +266,12 @@ void encode_piece(const tokenizer_data& d, std::string_view piece, std::vector<i
     d.cache.emplace(std::move(key), std::move(ids));
 }
 
-void encode_plain(const tokenizer_data& d, std::string_view text, cp_seq& seq, std::vector<int32_t>& out) {
-    std::vector<std::string_view> pieces;
-    split_into(text, seq, pieces);
-    for (std::string_view p : pieces) encode_piece(d, p, out);
+void encode_plain(const tokenizer_data& d, std::string_view text, std::vector<int32_t>& out) {
+    for (size_t i = 0; i < text.size();) {
+        size_t j = split_match(text, i);
+        encode_piece(d, text.substr(i, j - i), out);
+        i = j;
+    }
 }
 
 // --- added tokens ---------------------------------------------------------------------------------
@@ -578,7 +591,6 @@ std::vector<int32_t> tokenizer_encode(const tokenizer& t, std::string_view text)
     out.reserve(text.size() / 3 + 4);
     std::vector<segment> raw, normalized;
     split_added(d, text, /*want_normalized=*/false, raw);
-    cp_seq seq;
     for (const segment& s : raw) {
         if (s.id >= 0) {
             out.push_back(s.id);
@@ -589,7 +601,7 @@ std::vector<int32_t> tokenizer_encode(const tokenizer& t, std::string_view text)
         split_added(d, norm, /*want_normalized=*/true, normalized);
         for (const segment& n : normalized) {
             if (n.id >= 0) out.push_back(n.id);
-            else encode_plain(d, n.text, seq, out);
+            else encode_plain(d, n.text, out);
         }
     }
     return out;
@@ -648,8 +660,11 @@ size_t tokenizer_vocab_size(const tokenizer& t) {
 
 std::vector<std::string_view> tokenizer_split_qwen2(std::string_view text) {
     std::vector<std::string_view> out;
-    cp_seq seq;
-    split_into(text, seq, out);
+    for (size_t i = 0; i < text.size();) {
+        size_t j = split_match(text, i);
+        out.push_back(text.substr(i, j - i));
+        i = j;
+    }
     return out;
 }
 

@@ -165,8 +165,8 @@ bool unicode_nfc_quick(std::string_view text) {
     return true;
 }
 
-std::string unicode_nfc(std::string_view text) {
-    if (unicode_nfc_quick(text)) return std::string(text);
+// Full NFC of a region (decompose, reorder, compose), appended to `s`.
+static void nfc_region(std::string_view text, std::string& s) {
     // 1. Full canonical decomposition.
     std::vector<uint32_t> d;
     d.reserve(text.size() + 8);
@@ -205,12 +205,46 @@ std::string unicode_nfc(std::string_view text) {
         }
         d.resize(out);
     }
-    std::string s;
-    s.reserve(text.size());
     for (uint32_t cp : d) {
         if (cp & k_raw_byte) s += char(cp & 0xFF);
         else utf8_append(s, cp);
     }
+}
+
+// NFC only rewrites the regions around NFC-unstable characters: a stable character (class 0, NFC quick
+// check Yes) is a boundary that composition never crosses (ref: UAX #15, "Stable Code Points"), so a
+// region runs from the stable character before an unstable one to the next stable character.
+std::string unicode_nfc(std::string_view text) {
+    std::string s;
+    s.reserve(text.size());
+    size_t i = 0, copied = 0, prev = 0;  // prev: start of the last stable character seen
+    bool have_prev = false;
+    while (i < text.size()) {
+        size_t len = 1;
+        uint32_t cp = static_cast<unsigned char>(text[i]);
+        if (cp >= 0x80) cp = utf8_next(text, i, len);
+        const bool unstable = cp != k_invalid_cp && cp >= 0x80 && (unicode_flags(cp) & k_uc_nfc_unstable);
+        if (!unstable) {
+            prev = i;
+            have_prev = true;
+            i += len;
+            continue;
+        }
+        const size_t r = have_prev && prev >= copied ? prev : i;
+        size_t q = i + len;
+        while (q < text.size()) {
+            size_t l = 1;
+            uint32_t c = static_cast<unsigned char>(text[q]);
+            if (c >= 0x80) c = utf8_next(text, q, l);
+            if (c == k_invalid_cp || c < 0x80 || !(unicode_flags(c) & k_uc_nfc_unstable)) break;
+            q += l;
+        }
+        s.append(text.data() + copied, r - copied);
+        nfc_region(text.substr(r, q - r), s);
+        copied = i = q;
+        have_prev = false;
+    }
+    s.append(text.data() + copied, text.size() - copied);
     return s;
 }
 

@@ -231,6 +231,9 @@ TEST(nfc_composes_reorders_and_keeps_exclusions) {
     CHECK_EQ(aff::tokenizer_nfc("\xCD\x84"), "\xCC\x88\xCC\x81");             // U+0344 -> 0308 0301
     CHECK_EQ(aff::tokenizer_nfc("plain ASCII"), "plain ASCII");
     CHECK_EQ(aff::tokenizer_nfc("\xFF" "e\xCC\x81"), "\xFF\xC3\xA9");         // an invalid byte is kept
+    // Several regions in one text, ASCII between them kept as is.
+    CHECK_EQ(aff::tokenizer_nfc("ae\xCC\x81" "b\xE1\x84\x80\xE1\x85\xA1" "c\xCC\xA7\xCC\x81 d"),
+             "a\xC3\xA9" "b\xEA\xB0\x80" "\xE1\xB8\x89 d");  // é, U+AC00, c-cedilla-acute U+1E09
     CHECK_EQ(std::string(aff::tokenizer_unicode_version()), "14.0.0");
 }
 
