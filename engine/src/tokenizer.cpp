@@ -114,9 +114,14 @@ uint32_t fold_ascii(uint32_t c) {
     return c;
 }
 
-constexpr uint8_t k_letter = detail::k_uc_letter, k_number = detail::k_uc_number, k_space = detail::k_uc_space;
-inline bool is_other(uint8_t f) { return (f & (k_letter | k_number | k_space)) == 0; }
-inline bool is_newline(uint32_t c) { return c == '\r' || c == '\n'; }
+constexpr uint8_t k_letter = detail::k_uc_letter, k_number = detail::k_uc_number,
+                  k_space = detail::k_uc_space;
+inline bool is_other(uint8_t f) {
+    return (f & (k_letter | k_number | k_space)) == 0;
+}
+inline bool is_newline(uint32_t c) {
+    return c == '\r' || c == '\n';
+}
 
 // The end (byte offset) of the match that starts at byte i < s.size(). Mirrors the pattern's
 // alternatives in order; the first that matches wins (regex alternation), each with its own backtracking.
@@ -143,7 +148,8 @@ size_t split_match(std::string_view s, size_t i) {
     // 2. [^\r\n\p{L}\p{N}]?\p{L}+
     {
         size_t k = i;
-        if (!(f0 & (k_letter | k_number)) && !is_newline(c0) && i1 < n && (flags_at(s, i1) & k_letter)) k = i1;
+        if (!(f0 & (k_letter | k_number)) && !is_newline(c0) && i1 < n && (flags_at(s, i1) & k_letter))
+            k = i1;
         if (k != i || (f0 & k_letter)) {
             while (k < n) {
                 size_t l;
@@ -288,7 +294,8 @@ bool is_space_at(std::string_view s, size_t i, size_t& len) {
 }
 
 // Splits `text` on the added tokens with normalized == want_normalized, leftmost-longest.
-void split_added(const tokenizer_data& d, std::string_view text, bool want_normalized, std::vector<segment>& out) {
+void split_added(const tokenizer_data& d, std::string_view text, bool want_normalized,
+                 std::vector<segment>& out) {
     size_t start = 0;  // start of the pending text segment
     size_t i = 0;
     const bool* first = d.added_first[want_normalized ? 1 : 0];
@@ -300,7 +307,8 @@ void split_added(const tokenizer_data& d, std::string_view text, bool want_norma
         const detail::added_token* hit = nullptr;
         for (const auto& a : d.added) {  // longest first
             if (a.normalized != want_normalized) continue;
-            if (a.content.size() <= text.size() - i && std::memcmp(text.data() + i, a.content.data(), a.content.size()) == 0) {
+            if (a.content.size() <= text.size() - i &&
+                std::memcmp(text.data() + i, a.content.data(), a.content.size()) == 0) {
                 hit = &a;
                 break;
             }
@@ -363,15 +371,17 @@ status check_normalizer(const json& root, const std::string& file, bool& nfc) {
         const json& list = n["normalizers"];
         for (size_t k = 0; k < list.size(); ++k) {
             if (!list[k].is_object() || !list[k].contains("type") || list[k]["type"] != "NFC")
-                return tok_error(errc::unsupported, file, "normalizer.normalizers[" + std::to_string(k) + "].type",
+                return tok_error(errc::unsupported, file,
+                                 "normalizer.normalizers[" + std::to_string(k) + "].type",
                                  "normalizer " + json_text_of(list[k]) +
                                      " is not supported: only NFC (or none) is implemented");
             nfc = true;
         }
         return ok();
     }
-    return tok_error(errc::unsupported, file, "normalizer.type",
-                     "normalizer " + json_text_of(n) + " is not supported: only NFC (or none) is implemented");
+    return tok_error(
+        errc::unsupported, file, "normalizer.type",
+        "normalizer " + json_text_of(n) + " is not supported: only NFC (or none) is implemented");
 }
 
 status check_byte_level(const json& p, const std::string& file, const std::string& path) {
@@ -379,19 +389,22 @@ status check_byte_level(const json& p, const std::string& file, const std::strin
         return tok_error(errc::unsupported, file, path + ".add_prefix_space",
                          "ByteLevel with add_prefix_space true is not supported (Qwen2 has false)");
     if (bool_field(p, "use_regex", true))
-        return tok_error(errc::unsupported, file, path + ".use_regex",
-                         "ByteLevel with use_regex true (the GPT-2 split) is not supported: only the Qwen2 Split "
-                         "followed by ByteLevel with use_regex false is implemented");
+        return tok_error(
+            errc::unsupported, file, path + ".use_regex",
+            "ByteLevel with use_regex true (the GPT-2 split) is not supported: only the Qwen2 Split "
+            "followed by ByteLevel with use_regex false is implemented");
     return ok();
 }
 
 status check_pre_tokenizer(const json& root, const std::string& file) {
-    const char* want = "a Sequence of Split (the Qwen2 pattern, behavior Isolated) and ByteLevel (use_regex false)";
+    const char* want =
+        "a Sequence of Split (the Qwen2 pattern, behavior Isolated) and ByteLevel (use_regex false)";
     auto it = root.find("pre_tokenizer");
     if (it == root.end() || !it->is_object())
         return tok_error(errc::unsupported, file, "pre_tokenizer",
-                         std::string("pre_tokenizer ") + (it == root.end() ? "is missing" : json_text_of(*it)) +
-                             ": only " + want + " is implemented");
+                         std::string("pre_tokenizer ") +
+                             (it == root.end() ? "is missing" : json_text_of(*it)) + ": only " + want +
+                             " is implemented");
     const json& p = *it;
     if (auto s = check_type(p, "type", "Sequence", file, "pre_tokenizer", "pre_tokenizer"); !s) return s;
     auto list = p.find("pretokenizers");
@@ -402,22 +415,27 @@ status check_pre_tokenizer(const json& root, const std::string& file) {
     const json& bl = (*list)[1];
     if (!split.is_object() || !bl.is_object())
         return tok_error(errc::wrong_type, file, "pre_tokenizer.pretokenizers", "items must be objects");
-    if (auto s = check_type(split, "type", "Split", file, "pre_tokenizer.pretokenizers[0]", "pre-tokenizer"); !s)
+    if (auto s = check_type(split, "type", "Split", file, "pre_tokenizer.pretokenizers[0]", "pre-tokenizer");
+        !s)
         return s;
-    const json* pat = split.contains("pattern") && split["pattern"].is_object() && split["pattern"].contains("Regex")
-                          ? &split["pattern"]["Regex"]
-                          : nullptr;
+    const json* pat =
+        split.contains("pattern") && split["pattern"].is_object() && split["pattern"].contains("Regex")
+            ? &split["pattern"]["Regex"]
+            : nullptr;
     if (!pat || !pat->is_string() || pat->get<std::string>() != k_qwen2_pattern)
         return tok_error(errc::unsupported, file, "pre_tokenizer.pretokenizers[0].pattern",
-                         "Split pattern " + (split.contains("pattern") ? json_text_of(split["pattern"]) : "(none)") +
+                         "Split pattern " +
+                             (split.contains("pattern") ? json_text_of(split["pattern"]) : "(none)") +
                              " is not implemented: only the Qwen2 pattern is (docs/reasoner.md)");
-    if (auto s = check_type(split, "behavior", "Isolated", file, "pre_tokenizer.pretokenizers[0]", "Split behavior");
+    if (auto s = check_type(split, "behavior", "Isolated", file, "pre_tokenizer.pretokenizers[0]",
+                            "Split behavior");
         !s)
         return s;
     if (bool_field(split, "invert", false))
         return tok_error(errc::unsupported, file, "pre_tokenizer.pretokenizers[0].invert",
                          "Split with invert true is not supported");
-    if (auto s = check_type(bl, "type", "ByteLevel", file, "pre_tokenizer.pretokenizers[1]", "pre-tokenizer"); !s)
+    if (auto s = check_type(bl, "type", "ByteLevel", file, "pre_tokenizer.pretokenizers[1]", "pre-tokenizer");
+        !s)
         return s;
     return check_byte_level(bl, file, "pre_tokenizer.pretokenizers[1]");
 }
@@ -437,31 +455,38 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
         return tok_error(errc::missing_field, file, "model", "tokenizer.json has no \"model\" object");
     const json& m = *mit;
     if (auto s = check_type(m, "type", "BPE", file, "model", "model type"); !s) {
-        s.error().message += " (this tokenizer reads byte-level BPE tokenizer.json files, e.g. Qwen2 / Qwen2.5-VL)";
+        s.error().message +=
+            " (this tokenizer reads byte-level BPE tokenizer.json files, e.g. Qwen2 / Qwen2.5-VL)";
         return s;
     }
-    if (auto it = m.find("dropout"); it != m.end() && !it->is_null() && !(it->is_number() && it->get<double>() == 0.0))
-        return tok_error(errc::unsupported, file, "model.dropout", "BPE dropout " + json_text_of(*it) +
-                                                                       " is not supported (use null)");
+    if (auto it = m.find("dropout");
+        it != m.end() && !it->is_null() && !(it->is_number() && it->get<double>() == 0.0))
+        return tok_error(errc::unsupported, file, "model.dropout",
+                         "BPE dropout " + json_text_of(*it) + " is not supported (use null)");
     if (bool_field(m, "byte_fallback", false))
-        return tok_error(errc::unsupported, file, "model.byte_fallback", "byte_fallback true is not supported");
+        return tok_error(errc::unsupported, file, "model.byte_fallback",
+                         "byte_fallback true is not supported");
     for (const char* key : {"continuing_subword_prefix", "end_of_word_suffix"}) {
         auto it = m.find(key);
         if (it != m.end() && !it->is_null() && !(it->is_string() && it->get<std::string>().empty()))
-            return tok_error(errc::unsupported, file, std::string("model.") + key,
-                             std::string(key) + " " + json_text_of(*it) + " is not supported (use \"\" or null)");
+            return tok_error(
+                errc::unsupported, file, std::string("model.") + key,
+                std::string(key) + " " + json_text_of(*it) + " is not supported (use \"\" or null)");
     }
     d.ignore_merges = bool_field(m, "ignore_merges", false);
 
     auto vit = m.find("vocab");
     if (vit == m.end() || !vit->is_object())
-        return tok_error(errc::missing_field, file, "model.vocab", "model.vocab must be an object token -> id");
+        return tok_error(errc::missing_field, file, "model.vocab",
+                         "model.vocab must be an object token -> id");
     d.token_to_id.reserve(vit->size() * 2);
     int32_t max_id = -1;
     for (auto it = vit->begin(); it != vit->end(); ++it) {
-        if (!it.value().is_number_integer() || it.value().get<int64_t>() < 0 || it.value().get<int64_t>() > 0x7FFFFFFE)
-            return tok_error(errc::wrong_type, file, "model.vocab." + it.key(),
-                             "a vocabulary id must be an integer in [0, 2^31-1), got " + json_text_of(it.value()));
+        if (!it.value().is_number_integer() || it.value().get<int64_t>() < 0 ||
+            it.value().get<int64_t>() > 0x7FFFFFFE)
+            return tok_error(
+                errc::wrong_type, file, "model.vocab." + it.key(),
+                "a vocabulary id must be an integer in [0, 2^31-1), got " + json_text_of(it.value()));
         int32_t id = int32_t(it.value().get<int64_t>());
         d.token_to_id.emplace(it.key(), id);
         max_id = std::max(max_id, id);
@@ -471,8 +496,8 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
     for (const auto& [tok, id] : d.token_to_id) {
         if (d.id_kind[id])
             return tok_error(errc::duplicate_id, file, "model.vocab." + tok,
-                             "id " + std::to_string(id) + " is given to both \"" + d.id_to_token[id] + "\" and \"" +
-                                 tok + "\"");
+                             "id " + std::to_string(id) + " is given to both \"" + d.id_to_token[id] +
+                                 "\" and \"" + tok + "\"");
         d.id_to_token[id] = tok;
         d.id_kind[id] = 1;
     }
@@ -483,7 +508,8 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
         auto it = d.token_to_id.find(sym);
         if (it == d.token_to_id.end())
             return tok_error(errc::missing_field, file, "model.vocab",
-                             "the vocabulary lacks the byte-level symbol \"" + sym + "\" of byte " + std::to_string(b) +
+                             "the vocabulary lacks the byte-level symbol \"" + sym + "\" of byte " +
+                                 std::to_string(b) +
                                  ": a byte-level BPE vocabulary must hold all 256 (GPT-2 bytes_to_unicode)");
         d.byte_id[b] = it->second;
     }
@@ -499,8 +525,10 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
         if (e.is_string()) {
             const std::string& s = e.get_ref<const std::string&>();
             size_t sp = s.find(' ');
-            if (sp == std::string::npos || sp == 0 || sp + 1 == s.size() || s.find(' ', sp + 1) != std::string::npos)
-                return tok_error(errc::wrong_type, file, path, "a merge string must be \"left right\", got " + json_text_of(e));
+            if (sp == std::string::npos || sp == 0 || sp + 1 == s.size() ||
+                s.find(' ', sp + 1) != std::string::npos)
+                return tok_error(errc::wrong_type, file, path,
+                                 "a merge string must be \"left right\", got " + json_text_of(e));
             a.assign(s, 0, sp);
             b.assign(s, sp + 1, std::string::npos);
         } else if (e.is_array() && e.size() == 2 && e[0].is_string() && e[1].is_string()) {
@@ -508,15 +536,20 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
             b = e[1].get<std::string>();
         } else {
             return tok_error(errc::wrong_type, file, path,
-                             "a merge must be a string \"left right\" or a pair [\"left\", \"right\"], got " + json_text_of(e));
+                             "a merge must be a string \"left right\" or a pair [\"left\", \"right\"], got " +
+                                 json_text_of(e));
         }
         auto ia = d.token_to_id.find(a), ib = d.token_to_id.find(b), iab = d.token_to_id.find(a + b);
         if (ia == d.token_to_id.end() || ib == d.token_to_id.end() || iab == d.token_to_id.end())
             return tok_error(errc::missing_field, file, path,
                              "merge " + json_text_of(e) + " names a token the vocabulary lacks (\"" +
-                                 (ia == d.token_to_id.end() ? a : ib == d.token_to_id.end() ? b : a + b) + "\")");
+                                 (ia == d.token_to_id.end()   ? a
+                                  : ib == d.token_to_id.end() ? b
+                                                              : a + b) +
+                                 "\")");
         uint64_t key = (uint64_t(uint32_t(ia->second)) << 32) | uint32_t(ib->second);
-        d.merges.emplace(key, detail::merge_info{int32_t(k), iab->second});  // a repeated pair keeps its first rank
+        d.merges.emplace(
+            key, detail::merge_info{int32_t(k), iab->second});  // a repeated pair keeps its first rank
     }
     return ok();
 }
@@ -524,19 +557,25 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
 status load_added(const json& root, const std::string& file, tokenizer_data& d) {
     auto it = root.find("added_tokens");
     if (it == root.end() || it->is_null()) return ok();
-    if (!it->is_array()) return tok_error(errc::wrong_type, file, "added_tokens", "added_tokens must be an array");
+    if (!it->is_array())
+        return tok_error(errc::wrong_type, file, "added_tokens", "added_tokens must be an array");
     for (size_t k = 0; k < it->size(); ++k) {
         const json& e = (*it)[k];
         const std::string path = "added_tokens[" + std::to_string(k) + "]";
-        if (!e.is_object()) return tok_error(errc::wrong_type, file, path, "an added token must be an object");
+        if (!e.is_object())
+            return tok_error(errc::wrong_type, file, path, "an added token must be an object");
         auto idv = e.find("id");
         auto cv = e.find("content");
-        if (idv == e.end() || !idv->is_number_integer() || idv->get<int64_t>() < 0 || idv->get<int64_t>() > 0x7FFFFFFE)
-            return tok_error(errc::missing_field, file, path + ".id", "an added token needs an integer id >= 0");
+        if (idv == e.end() || !idv->is_number_integer() || idv->get<int64_t>() < 0 ||
+            idv->get<int64_t>() > 0x7FFFFFFE)
+            return tok_error(errc::missing_field, file, path + ".id",
+                             "an added token needs an integer id >= 0");
         if (cv == e.end() || !cv->is_string() || cv->get<std::string>().empty())
-            return tok_error(errc::missing_field, file, path + ".content", "an added token needs a non-empty content");
+            return tok_error(errc::missing_field, file, path + ".content",
+                             "an added token needs a non-empty content");
         if (bool_field(e, "single_word", false))
-            return tok_error(errc::unsupported, file, path + ".single_word", "single_word true is not supported");
+            return tok_error(errc::unsupported, file, path + ".single_word",
+                             "single_word true is not supported");
         detail::added_token a;
         a.id = int32_t(idv->get<int64_t>());
         a.content = cv->get<std::string>();
@@ -560,7 +599,9 @@ status load_added(const json& root, const std::string& file, tokenizer_data& d) 
         d.added.push_back(std::move(a));
     }
     std::stable_sort(d.added.begin(), d.added.end(),
-                     [](const detail::added_token& x, const detail::added_token& y) { return x.content.size() > y.content.size(); });
+                     [](const detail::added_token& x, const detail::added_token& y) {
+                         return x.content.size() > y.content.size();
+                     });
     return ok();
 }
 
@@ -572,7 +613,8 @@ result<tokenizer> tokenizer_load(std::string_view json_text, const std::string& 
         s.error().file = file;
         return s.error();
     }
-    if (!root.is_object()) return tok_error(errc::wrong_type, file, "", "a tokenizer.json must be a JSON object");
+    if (!root.is_object())
+        return tok_error(errc::wrong_type, file, "", "a tokenizer.json must be a JSON object");
     auto d = std::make_shared<tokenizer_data>();
     if (auto s = load_model(root, file, *d); !s) return s.error();
     if (auto s = check_normalizer(root, file, d->nfc); !s) return s.error();
@@ -600,8 +642,10 @@ std::vector<int32_t> tokenizer_encode(const tokenizer& t, std::string_view text)
         normalized.clear();
         split_added(d, norm, /*want_normalized=*/true, normalized);
         for (const segment& n : normalized) {
-            if (n.id >= 0) out.push_back(n.id);
-            else encode_plain(d, n.text, out);
+            if (n.id >= 0)
+                out.push_back(n.id);
+            else
+                encode_plain(d, n.text, out);
         }
     }
     return out;
@@ -668,8 +712,12 @@ std::vector<std::string_view> tokenizer_split_qwen2(std::string_view text) {
     return out;
 }
 
-std::string tokenizer_nfc(std::string_view text) { return detail::unicode_nfc(text); }
+std::string tokenizer_nfc(std::string_view text) {
+    return detail::unicode_nfc(text);
+}
 
-const char* tokenizer_unicode_version() { return detail::k_unicode_version; }
+const char* tokenizer_unicode_version() {
+    return detail::k_unicode_version;
+}
 
 }  // namespace aff

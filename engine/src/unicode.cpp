@@ -18,7 +18,8 @@ const std::vector<uint8_t>& flat_flags() {
         for (size_t r = 0; r < k_class_runs_size; ++r) {
             uint32_t a = k_class_runs[r].first;
             if (a >= k_flat_limit) break;
-            uint32_t b = r + 1 < k_class_runs_size ? std::min(k_class_runs[r + 1].first, k_flat_limit) : k_flat_limit;
+            uint32_t b =
+                r + 1 < k_class_runs_size ? std::min(k_class_runs[r + 1].first, k_flat_limit) : k_flat_limit;
             std::fill(t.begin() + a, t.begin() + b, k_class_runs[r].value);
         }
         return t;
@@ -31,8 +32,10 @@ uint8_t run_lookup(const unicode_run* runs, size_t n, uint32_t cp) {
     size_t lo = 0, hi = n;
     while (hi - lo > 1) {
         size_t mid = (lo + hi) / 2;
-        if (runs[mid].first <= cp) lo = mid;
-        else hi = mid;
+        if (runs[mid].first <= cp)
+            lo = mid;
+        else
+            hi = mid;
     }
     return runs[lo].value;
 }
@@ -48,7 +51,8 @@ const std::unordered_map<uint64_t, uint32_t>& composition_map() {
     static const std::unordered_map<uint64_t, uint32_t> map = [] {
         std::unordered_map<uint64_t, uint32_t> m;
         for (size_t i = 0; i < k_decomp_size; ++i)
-            if (k_decomp[i].composes) m[(uint64_t(k_decomp[i].first) << 32) | k_decomp[i].second] = k_decomp[i].cp;
+            if (k_decomp[i].composes)
+                m[(uint64_t(k_decomp[i].first) << 32) | k_decomp[i].second] = k_decomp[i].cp;
         return m;
     }();
     return map;
@@ -90,7 +94,9 @@ uint32_t compose(uint32_t a, uint32_t b) {
     return it == m.end() ? 0 : it->second;
 }
 
-uint8_t ccc_of(uint32_t cp) { return (cp & k_raw_byte) ? 0 : unicode_ccc(cp); }
+uint8_t ccc_of(uint32_t cp) {
+    return (cp & k_raw_byte) ? 0 : unicode_ccc(cp);
+}
 
 }  // namespace
 
@@ -102,13 +108,17 @@ uint32_t utf8_next(std::string_view s, size_t i, size_t& len) {
     size_t n;
     uint32_t cp;
     unsigned char lo = 0x80, hi = 0xBF;
-    if (c >= 0xC2 && c <= 0xDF) { n = 2; cp = c & 0x1F; }
-    else if (c >= 0xE0 && c <= 0xEF) {
-        n = 3; cp = c & 0x0F;
+    if (c >= 0xC2 && c <= 0xDF) {
+        n = 2;
+        cp = c & 0x1F;
+    } else if (c >= 0xE0 && c <= 0xEF) {
+        n = 3;
+        cp = c & 0x0F;
         if (c == 0xE0) lo = 0xA0;
         if (c == 0xED) hi = 0x9F;
     } else if (c >= 0xF0 && c <= 0xF4) {
-        n = 4; cp = c & 0x07;
+        n = 4;
+        cp = c & 0x07;
         if (c == 0xF0) lo = 0x90;
         if (c == 0xF4) hi = 0x8F;
     } else {
@@ -156,7 +166,10 @@ uint8_t unicode_ccc(uint32_t cp) {
 
 bool unicode_nfc_quick(std::string_view text) {
     for (size_t i = 0; i < text.size();) {
-        if (static_cast<unsigned char>(text[i]) < 0x80) { ++i; continue; }
+        if (static_cast<unsigned char>(text[i]) < 0x80) {
+            ++i;
+            continue;
+        }
         size_t len;
         uint32_t cp = utf8_next(text, i, len);
         if (cp != k_invalid_cp && (unicode_flags(cp) & k_uc_nfc_unstable)) return false;
@@ -173,8 +186,10 @@ static void nfc_region(std::string_view text, std::string& s) {
     for (size_t i = 0; i < text.size();) {
         size_t len;
         uint32_t cp = utf8_next(text, i, len);
-        if (cp == k_invalid_cp) d.push_back(k_raw_byte | static_cast<unsigned char>(text[i]));
-        else decompose(cp, d);
+        if (cp == k_invalid_cp)
+            d.push_back(k_raw_byte | static_cast<unsigned char>(text[i]));
+        else
+            decompose(cp, d);
         i += len;
     }
     // 2. Canonical ordering: a stable sort by combining class within each run of non-starters.
@@ -206,8 +221,10 @@ static void nfc_region(std::string_view text, std::string& s) {
         d.resize(out);
     }
     for (uint32_t cp : d) {
-        if (cp & k_raw_byte) s += char(cp & 0xFF);
-        else utf8_append(s, cp);
+        if (cp & k_raw_byte)
+            s += char(cp & 0xFF);
+        else
+            utf8_append(s, cp);
     }
 }
 
@@ -253,7 +270,11 @@ std::string utf8_lossy(std::string_view bytes) {
     out.reserve(bytes.size());
     for (size_t i = 0; i < bytes.size();) {
         unsigned char c = static_cast<unsigned char>(bytes[i]);
-        if (c < 0x80) { out += char(c); ++i; continue; }
+        if (c < 0x80) {
+            out += char(c);
+            ++i;
+            continue;
+        }
         size_t len;
         if (utf8_next(bytes, i, len) != k_invalid_cp) {
             out.append(bytes.data() + i, len);
@@ -263,9 +284,17 @@ std::string utf8_lossy(std::string_view bytes) {
         // Skip the maximal subpart: the lead byte and the continuation bytes that still fit it.
         size_t n = 0;
         unsigned char lo = 0x80, hi = 0xBF;
-        if (c >= 0xC2 && c <= 0xDF) n = 2;
-        else if (c >= 0xE0 && c <= 0xEF) { n = 3; if (c == 0xE0) lo = 0xA0; if (c == 0xED) hi = 0x9F; }
-        else if (c >= 0xF0 && c <= 0xF4) { n = 4; if (c == 0xF0) lo = 0x90; if (c == 0xF4) hi = 0x8F; }
+        if (c >= 0xC2 && c <= 0xDF)
+            n = 2;
+        else if (c >= 0xE0 && c <= 0xEF) {
+            n = 3;
+            if (c == 0xE0) lo = 0xA0;
+            if (c == 0xED) hi = 0x9F;
+        } else if (c >= 0xF0 && c <= 0xF4) {
+            n = 4;
+            if (c == 0xF0) lo = 0x90;
+            if (c == 0xF4) hi = 0x8F;
+        }
         size_t k = 1;
         while (n && k < n && i + k < bytes.size()) {
             unsigned char d = static_cast<unsigned char>(bytes[i + k]);

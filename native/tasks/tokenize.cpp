@@ -20,15 +20,17 @@ result<tokenizer> tokenizer_load_file(const std::string& path) {
 
 result<tokenizer> tokenizer_load_model_dir(const std::string& dir) {
     if (!dir_exists(dir)) {
-        error e = make_error(errc::io_error, "the model folder does not exist: give a Hugging Face checkpoint folder");
+        error e = make_error(errc::io_error,
+                             "the model folder does not exist: give a Hugging Face checkpoint folder");
         e.file = dir;
         return e;
     }
     const std::string path = path_join(dir, "tokenizer.json");
     if (!file_exists(path)) {
-        error e = make_error(errc::io_error,
-                             "the model folder has no tokenizer.json (a Hugging Face checkpoint ships one; or give "
-                             "--tokenizer FILE)");
+        error e =
+            make_error(errc::io_error,
+                       "the model folder has no tokenizer.json (a Hugging Face checkpoint ships one; or give "
+                       "--tokenizer FILE)");
         e.file = path;
         return e;
     }
@@ -40,7 +42,8 @@ result<std::vector<int32_t>> tokenize_parse_ids(const std::string& list, const s
     size_t i = 0;
     size_t index = 0;
     while (i < list.size()) {
-        while (i < list.size() && (list[i] == ',' || list[i] == ' ' || list[i] == '\t' || list[i] == '\n')) ++i;
+        while (i < list.size() && (list[i] == ',' || list[i] == ' ' || list[i] == '\t' || list[i] == '\n'))
+            ++i;
         if (i >= list.size()) break;
         size_t j = i;
         while (j < list.size() && list[j] != ',' && list[j] != ' ' && list[j] != '\t' && list[j] != '\n') ++j;
@@ -65,13 +68,17 @@ result<std::vector<int32_t>> tokenize_parse_ids(const std::string& list, const s
 
 result<tokenize_report> tokenize_run(const tokenize_request& rq) {
     if (rq.model_dir.empty() == rq.tokenizer_file.empty())
-        return make_error(errc::invalid_argument, "give exactly one of --model DIR and --tokenizer FILE", "--model");
+        return make_error(errc::invalid_argument, "give exactly one of --model DIR and --tokenizer FILE",
+                          "--model");
     if (rq.text.has_value() == rq.decode.has_value())
-        return make_error(errc::invalid_argument, "give exactly one of --text TEXT and --decode IDS", "--text");
+        return make_error(errc::invalid_argument, "give exactly one of --text TEXT and --decode IDS",
+                          "--text");
     if (rq.chat && !rq.text)
         return make_error(errc::invalid_argument, "--chat renders a prompt around --text TEXT", "--chat");
-    const std::string file = rq.tokenizer_file.empty() ? path_join(rq.model_dir, "tokenizer.json") : rq.tokenizer_file;
-    result<tokenizer> tok = rq.tokenizer_file.empty() ? tokenizer_load_model_dir(rq.model_dir) : tokenizer_load_file(file);
+    const std::string file =
+        rq.tokenizer_file.empty() ? path_join(rq.model_dir, "tokenizer.json") : rq.tokenizer_file;
+    result<tokenizer> tok =
+        rq.tokenizer_file.empty() ? tokenizer_load_model_dir(rq.model_dir) : tokenizer_load_file(file);
     if (!tok) return tok.error();
     const tokenizer& t = tok.value();
 
@@ -86,8 +93,8 @@ result<tokenize_report> tokenize_run(const tokenize_request& rq) {
             if (tokenizer_token(t, id).empty()) {
                 error e = make_error(errc::unknown_id,
                                      "id " + std::to_string(id) + " (item " + std::to_string(k) +
-                                         ") is not in the tokenizer (ids 0.." + std::to_string(rep.vocab_size - 1) +
-                                         ", some may be unassigned)",
+                                         ") is not in the tokenizer (ids 0.." +
+                                         std::to_string(rep.vocab_size - 1) + ", some may be unassigned)",
                                      "--decode");
                 e.file = file;
                 return e;

@@ -28,12 +28,12 @@ result<tokenizer> tokenizer_load_file(const std::string& path);
 result<tokenizer> tokenizer_load_model_dir(const std::string& dir);
 
 struct tokenize_request {
-    std::string model_dir;       // a checkpoint folder holding tokenizer.json, or
-    std::string tokenizer_file;  // the tokenizer.json itself (exactly one of the two)
+    std::string model_dir;              // a checkpoint folder holding tokenizer.json, or
+    std::string tokenizer_file;         // the tokenizer.json itself (exactly one of the two)
     std::optional<std::string> text;    // encode this text (added/special tokens in it are matched), or
     std::optional<std::string> decode;  // decode these ids: integers separated by commas and/or spaces
-    bool chat = false;                  // encode the Qwen2.5-VL chat prompt of one user turn (image, then text)
-    bool skip_special = false;          // decode: drop special tokens
+    bool chat = false;          // encode the Qwen2.5-VL chat prompt of one user turn (image, then text)
+    bool skip_special = false;  // decode: drop special tokens
 };
 
 struct tokenize_token {
@@ -46,8 +46,8 @@ struct tokenize_token {
 struct tokenize_report {
     std::string tokenizer_file;
     size_t vocab_size = 0;
-    bool decoded = false;          // true for --decode
-    std::string text;              // the text encoded (the rendered prompt with chat), or the decoded text
+    bool decoded = false;  // true for --decode
+    std::string text;      // the text encoded (the rendered prompt with chat), or the decoded text
     std::vector<int32_t> ids;
     std::vector<tokenize_token> tokens;
 };

@@ -39,11 +39,13 @@ aff::tokenizer small_tokenizer(bool with_image_pad = true) {
         {"id": 1001, "content": "<|im_end|>", "special": true, "normalized": false},
         {"id": 1002, "content": "<|vision_start|>", "special": true, "normalized": false},
         {"id": 1003, "content": "<|vision_end|>", "special": true, "normalized": false})";
-    if (with_image_pad) added += R"(, {"id": 1004, "content": "<|image_pad|>", "special": true, "normalized": false})";
+    if (with_image_pad)
+        added += R"(, {"id": 1004, "content": "<|image_pad|>", "special": true, "normalized": false})";
     added += "]";
     std::string json = R"({"added_tokens": )" + added + R"(, "normalizer": {"type": "NFC"},
       "pre_tokenizer": {"type": "Sequence", "pretokenizers": [{"type": "Split", "pattern": {"Regex": "(?i:'s|'t|'re|'ve|'m|'ll|'d)|[^\\r\\n\\p{L}\\p{N}]?\\p{L}+|\\p{N}| ?[^\\s\\p{L}\\p{N}]+[\\r\\n]*|\\s*[\\r\\n]+|\\s+(?!\\S)|\\s+"}, "behavior": "Isolated", "invert": false}, {"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": false}]},
-      "decoder": {"type": "ByteLevel"}, "model": {"type": "BPE", "vocab": {)" + vocab + R"(}, "merges": []}})";
+      "decoder": {"type": "ByteLevel"}, "model": {"type": "BPE", "vocab": {)" +
+                       vocab + R"(}, "merges": []}})";
     auto t = aff::tokenizer_load(json, "small.json");
     if (!t) {
         std::printf("%s\n", aff::error_string(t.error()).c_str());
@@ -65,13 +67,15 @@ TEST(inference_prompt_as_the_template_renders_it) {
              "<|im_start|>system\nYou are a helpful assistant.<|im_end|>\n"
              "<|im_start|>user\n<|vision_start|><|image_pad|><|vision_end|>What part can be held?<|im_end|>\n"
              "<|im_start|>assistant\n");
-    CHECK_EQ(aff::qwen_chat_prompt({aff::chat_text("A"), aff::chat_image(), aff::chat_text("B"), aff::chat_image()},
-                                   "Be brief."),
-             "<|im_start|>system\nBe brief.<|im_end|>\n<|im_start|>user\n"
-             "A<|vision_start|><|image_pad|><|vision_end|>B<|vision_start|><|image_pad|><|vision_end|><|im_end|>\n"
-             "<|im_start|>assistant\n");
-    CHECK_EQ(aff::qwen_chat_prompt({}), "<|im_start|>system\nYou are a helpful assistant.<|im_end|>\n"
-                                        "<|im_start|>user\n<|im_end|>\n<|im_start|>assistant\n");
+    CHECK_EQ(
+        aff::qwen_chat_prompt(
+            {aff::chat_text("A"), aff::chat_image(), aff::chat_text("B"), aff::chat_image()}, "Be brief."),
+        "<|im_start|>system\nBe brief.<|im_end|>\n<|im_start|>user\n"
+        "A<|vision_start|><|image_pad|><|vision_end|>B<|vision_start|><|image_pad|><|vision_end|><|im_end|>\n"
+        "<|im_start|>assistant\n");
+    CHECK_EQ(aff::qwen_chat_prompt({}),
+             "<|im_start|>system\nYou are a helpful assistant.<|im_end|>\n"
+             "<|im_start|>user\n<|im_end|>\n<|im_start|>assistant\n");
 }
 
 TEST(train_prompt_replaces_every_image_tag) {
@@ -81,7 +85,8 @@ TEST(train_prompt_replaces_every_image_tag) {
              "<|im_start|>assistant\n");
     CHECK_EQ(aff::qwen_chat_prompt_train("<image><image>x<image", "S"),
              "<|im_start|>system\nS<|im_end|>\n<|im_start|>user\n"
-             "<|vision_start|><|image_pad|><|vision_end|><|vision_start|><|image_pad|><|vision_end|>x<image<|im_end|>\n"
+             "<|vision_start|><|image_pad|><|vision_end|><|vision_start|><|image_pad|><|vision_end|>x<image<|"
+             "im_end|>\n"
              "<|im_start|>assistant\n");
 }
 
@@ -148,13 +153,17 @@ TEST(real_vocabulary_prompt_ids) {
     }
     auto t = aff::tokenizer_load(text, AFF_QWEN_TOKENIZER_JSON);
     REQUIRE(t);
-    ids v = aff::tokenizer_encode(*t, aff::qwen_chat_prompt({aff::chat_image(), aff::chat_text("Please answer "
-        "\"what part of the mug can be held\" with bboxs and points.")}));
+    ids v = aff::tokenizer_encode(
+        *t, aff::qwen_chat_prompt(
+                {aff::chat_image(),
+                 aff::chat_text("Please answer "
+                                "\"what part of the mug can be held\" with bboxs and points.")}));
     // System/user prefix up to the image, the text, and the generation prompt tail
     // (docs/reference/qwen2-tokenizer.md, "Vectors").
-    ids want = {151644, 8948, 198, 2610, 525, 264, 10950, 17847, 13, 151645, 198, 151644, 872, 198, 151652, 151655,
-                151653, 5501, 4226, 330, 12555, 949, 315, 279, 51489, 646, 387, 5644, 1, 448, 29749, 82, 323, 3501,
-                13, 151645, 198, 151644, 77091, 198};
+    ids want = {151644, 8948,   198, 2610, 525,    264,    10950,  17847,  13,    151645,
+                198,    151644, 872, 198,  151652, 151655, 151653, 5501,   4226,  330,
+                12555,  949,    315, 279,  51489,  646,    387,    5644,   1,     448,
+                29749,  82,     323, 3501, 13,     151645, 198,    151644, 77091, 198};
     CHECK(v == want);
     auto full = aff::qwen_chat_expand_image_pads(*t, v, {{1, 4, 6}}, 2);
     REQUIRE(full);

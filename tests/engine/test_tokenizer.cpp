@@ -34,14 +34,15 @@ std::string show(const ids& v) {
     return s + "]";
 }
 
-#define CHECK_SPLIT(text, ...)                                                                        \
-    do {                                                                                              \
-        pieces got_ = split(text), want_ = pieces{__VA_ARGS__};                                       \
-        if (got_ != want_) aff_test::fail(__FILE__, __LINE__, "split: " + show(got_) + " vs " + show(want_)); \
+#define CHECK_SPLIT(text, ...)                                                                 \
+    do {                                                                                       \
+        pieces got_ = split(text), want_ = pieces{__VA_ARGS__};                                \
+        if (got_ != want_)                                                                     \
+            aff_test::fail(__FILE__, __LINE__, "split: " + show(got_) + " vs " + show(want_)); \
     } while (0)
-#define CHECK_IDS(got, ...)                                                                           \
-    do {                                                                                              \
-        ids got_ = (got), want_ = ids{__VA_ARGS__};                                                   \
+#define CHECK_IDS(got, ...)                                                                                 \
+    do {                                                                                                    \
+        ids got_ = (got), want_ = ids{__VA_ARGS__};                                                         \
         if (got_ != want_) aff_test::fail(__FILE__, __LINE__, "ids: " + show(got_) + " vs " + show(want_)); \
     } while (0)
 
@@ -58,7 +59,8 @@ std::string byte_symbol(int b) {
     }
     uint32_t c = cp[b];
     std::string s;
-    if (c < 0x80) s += char(c);
+    if (c < 0x80)
+        s += char(c);
     else {
         s += char(0xC0 | (c >> 6));
         s += char(0x80 | (c & 0x3F));
@@ -82,9 +84,10 @@ struct tiny_options {
     std::string normalizer = R"({"type": "NFC"})";
     std::string model_type = "BPE";
     std::string pre_tokenizer;  // default: the Qwen2 one
-    std::string decoder = R"({"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": false})";
-    std::string added;          // default: the list below
-    std::string extra_merge;    // appended to the merges
+    std::string decoder =
+        R"({"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": false})";
+    std::string added;        // default: the list below
+    std::string extra_merge;  // appended to the merges
     bool drop_byte_0x41 = false;
 };
 
@@ -107,10 +110,11 @@ std::string tiny_json(const tiny_options& o = {}) {
         merges += o.string_merges ? jstr(l + " " + r) : "[" + jstr(l) + ", " + jstr(r) + "]";
     }
     if (!o.extra_merge.empty()) merges += ", " + o.extra_merge;
-    std::string pre = o.pre_tokenizer.empty()
-                          ? std::string(R"({"type": "Sequence", "pretokenizers": [)") + k_qwen2_split +
-                                R"(, {"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": false}]})"
-                          : o.pre_tokenizer;
+    std::string pre =
+        o.pre_tokenizer.empty()
+            ? std::string(R"({"type": "Sequence", "pretokenizers": [)") + k_qwen2_split +
+                  R"(, {"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": false}]})"
+            : o.pre_tokenizer;
     std::string added = o.added.empty() ? R"([
       {"id": 300, "content": "<|x|>", "special": true, "normalized": false},
       {"id": 301, "content": "<y>", "special": false, "normalized": false},
@@ -122,8 +126,8 @@ std::string tiny_json(const tiny_options& o = {}) {
            R"(, "pre_tokenizer": )" + pre + R"(, "post_processor": null, "decoder": )" + o.decoder +
            R"(, "model": {"type": ")" + o.model_type +
            R"(", "dropout": null, "unk_token": null, "continuing_subword_prefix": "", "end_of_word_suffix": "",
-           "fuse_unk": false, "byte_fallback": false, "ignore_merges": false, "vocab": {)" + vocab +
-           R"(}, "merges": [)" + merges + "]}}";
+           "fuse_unk": false, "byte_fallback": false, "ignore_merges": false, "vocab": {)" +
+           vocab + R"(}, "merges": [)" + merges + "]}}";
 }
 
 aff::tokenizer tiny(const tiny_options& o = {}) {
@@ -149,13 +153,18 @@ TEST(split_words_and_spaces) {
     CHECK_SPLIT("", );
     CHECK_SPLIT("Hello world", "Hello", " world");
     CHECK_SPLIT(" Hello", " Hello");
-    CHECK_SPLIT("   Hello", "  ", " Hello");       // \s+(?!\S) leaves the last space to the word
+    CHECK_SPLIT("   Hello", "  ", " Hello");  // \s+(?!\S) leaves the last space to the word
     CHECK_SPLIT("a   b", "a", "  ", " b");
-    CHECK_SPLIT("a ", "a", " ");                   // a run at the end goes whole
+    CHECK_SPLIT("a ", "a", " ");  // a run at the end goes whole
     CHECK_SPLIT("a    ", "a", "    ");
-    CHECK_SPLIT("\tword", "\tword");               // [^\r\n\p{L}\p{N}]? takes a tab
-    CHECK_SPLIT("\rword", "\r", "word");           // but never CR or LF
-    CHECK_SPLIT("a\xC2\xA0" "b", "a", "\xC2\xA0" "b");  // U+00A0 (a space) prefixes a word too
+    CHECK_SPLIT("\tword", "\tword");      // [^\r\n\p{L}\p{N}]? takes a tab
+    CHECK_SPLIT("\rword", "\r", "word");  // but never CR or LF
+    CHECK_SPLIT(
+        "a\xC2\xA0"
+        "b",
+        "a",
+        "\xC2\xA0"
+        "b");                                           // U+00A0 (a space) prefixes a word too
     CHECK_SPLIT("我想在apple工作", "我想在apple工作");  // Lo and Latin letters are one \p{L}+ run
 }
 
@@ -164,9 +173,9 @@ TEST(split_contractions) {
     CHECK_SPLIT("it'S", "it", "'S");
     CHECK_SPLIT("'LL", "'LL");
     CHECK_SPLIT("we'Re", "we", "'Re");
-    CHECK_SPLIT("'sa", "'s", "a");                 // the contraction wins over the letter run
-    CHECK_SPLIT("'x", "'x");                       // not a contraction: ' prefixes the word
-    CHECK_SPLIT("''", "''");                       // punctuation run
+    CHECK_SPLIT("'sa", "'s", "a");  // the contraction wins over the letter run
+    CHECK_SPLIT("'x", "'x");        // not a contraction: ' prefixes the word
+    CHECK_SPLIT("''", "''");        // punctuation run
     CHECK_SPLIT("y'all", "y", "'all");
     CHECK_SPLIT("don't", "don", "'t");
 }
@@ -193,21 +202,37 @@ TEST(split_newlines_and_punctuation) {
 
 TEST(split_unicode_whitespace_and_invalid_bytes) {
     // U+0085 is White_Space (\s for Rust's regex engines); U+FEFF is not (Cf).
-    CHECK_SPLIT("a \xC2\x85" "b", "a", " ", "\xC2\x85" "b");
-    CHECK_SPLIT("a\xEF\xBB\xBF" "b", "a", "\xEF\xBB\xBF" "b");
+    CHECK_SPLIT(
+        "a \xC2\x85"
+        "b",
+        "a", " ",
+        "\xC2\x85"
+        "b");
+    CHECK_SPLIT(
+        "a\xEF\xBB\xBF"
+        "b",
+        "a",
+        "\xEF\xBB\xBF"
+        "b");
     CHECK_SPLIT("x\xE3\x80\x80\xE3\x80\x80y", "x", "\xE3\x80\x80", "\xE3\x80\x80y");  // U+3000
     // Invalid UTF-8 bytes are "other" characters, one each.
-    CHECK_SPLIT("a\xFF\xFE" "b", "a", "\xFF\xFE", "b");
+    CHECK_SPLIT(
+        "a\xFF\xFE"
+        "b",
+        "a", "\xFF\xFE", "b");
     CHECK_SPLIT("\xE2\x82", "\xE2\x82");
 }
 
 TEST(split_pieces_concatenate_to_the_text) {
-    const char* pool[] = {"a", "Z", " ", "  ", "\t", "\n", "\r", "'", "s", "3", "!", "\xC3\xA9", "\xE6\x88\x91",
-                          "\xF0\x9F\x98\x81", "\xFF", "\xC2\xA0", "\xCC\x81", "'ll", "\xE2\x80\x8D"};
+    const char* pool[] = {
+        "a",    "Z",        " ",        "  ",  "\t",          "\n",           "\r",
+        "'",    "s",        "3",        "!",   "\xC3\xA9",    "\xE6\x88\x91", "\xF0\x9F\x98\x81",
+        "\xFF", "\xC2\xA0", "\xCC\x81", "'ll", "\xE2\x80\x8D"};
     test_util::rng r(7);
     for (int k = 0; k < 2000; ++k) {
         std::string s;
-        for (int n = r.range(0, 20); n > 0; --n) s += pool[r.range(0, int(sizeof(pool) / sizeof(pool[0])) - 1)];
+        for (int n = r.range(0, 20); n > 0; --n)
+            s += pool[r.range(0, int(sizeof(pool) / sizeof(pool[0])) - 1)];
         std::string back;
         for (std::string_view p : aff::tokenizer_split_qwen2(s)) {
             CHECK(!p.empty());
@@ -220,20 +245,26 @@ TEST(split_pieces_concatenate_to_the_text) {
 // --- NFC --------------------------------------------------------------------------------------------
 
 TEST(nfc_composes_reorders_and_keeps_exclusions) {
-    CHECK_EQ(aff::tokenizer_nfc("cafe\xCC\x81"), "caf\xC3\xA9");              // e + U+0301 -> U+00E9
-    CHECK_EQ(aff::tokenizer_nfc("A\xCC\x8A"), "\xC3\x85");                    // A + ring -> U+00C5
-    CHECK_EQ(aff::tokenizer_nfc("\xE2\x84\xAB"), "\xC3\x85");                 // U+212B ANGSTROM SIGN -> U+00C5
-    CHECK_EQ(aff::tokenizer_nfc("e\xCC\x82\xCC\xA3"), "\xE1\xBB\x87");        // e + 0302 + 0323 -> U+1EC7
-    CHECK_EQ(aff::tokenizer_nfc("e\xCC\xA3\xCC\x82"), "\xE1\xBB\x87");        // same after reordering
-    CHECK_EQ(aff::tokenizer_nfc("a\xCC\x81\xCC\x80"), "\xC3\xA1\xCC\x80");    // the second 230 mark stays
+    CHECK_EQ(aff::tokenizer_nfc("cafe\xCC\x81"), "caf\xC3\xA9");            // e + U+0301 -> U+00E9
+    CHECK_EQ(aff::tokenizer_nfc("A\xCC\x8A"), "\xC3\x85");                  // A + ring -> U+00C5
+    CHECK_EQ(aff::tokenizer_nfc("\xE2\x84\xAB"), "\xC3\x85");               // U+212B ANGSTROM SIGN -> U+00C5
+    CHECK_EQ(aff::tokenizer_nfc("e\xCC\x82\xCC\xA3"), "\xE1\xBB\x87");      // e + 0302 + 0323 -> U+1EC7
+    CHECK_EQ(aff::tokenizer_nfc("e\xCC\xA3\xCC\x82"), "\xE1\xBB\x87");      // same after reordering
+    CHECK_EQ(aff::tokenizer_nfc("a\xCC\x81\xCC\x80"), "\xC3\xA1\xCC\x80");  // the second 230 mark stays
     CHECK_EQ(aff::tokenizer_nfc("\xE1\x84\x80\xE1\x85\xA1\xE1\x86\xA8"), "\xEA\xB0\x81");  // jamo -> U+AC01
     CHECK_EQ(aff::tokenizer_nfc("\xE0\xA4\x95\xE0\xA4\xBC"), "\xE0\xA4\x95\xE0\xA4\xBC");  // U+0958 excluded
-    CHECK_EQ(aff::tokenizer_nfc("\xCD\x84"), "\xCC\x88\xCC\x81");             // U+0344 -> 0308 0301
+    CHECK_EQ(aff::tokenizer_nfc("\xCD\x84"), "\xCC\x88\xCC\x81");  // U+0344 -> 0308 0301
     CHECK_EQ(aff::tokenizer_nfc("plain ASCII"), "plain ASCII");
-    CHECK_EQ(aff::tokenizer_nfc("\xFF" "e\xCC\x81"), "\xFF\xC3\xA9");         // an invalid byte is kept
+    CHECK_EQ(aff::tokenizer_nfc("\xFF"
+                                "e\xCC\x81"),
+             "\xFF\xC3\xA9");  // an invalid byte is kept
     // Several regions in one text, ASCII between them kept as is.
-    CHECK_EQ(aff::tokenizer_nfc("ae\xCC\x81" "b\xE1\x84\x80\xE1\x85\xA1" "c\xCC\xA7\xCC\x81 d"),
-             "a\xC3\xA9" "b\xEA\xB0\x80" "\xE1\xB8\x89 d");  // é, U+AC00, c-cedilla-acute U+1E09
+    CHECK_EQ(aff::tokenizer_nfc("ae\xCC\x81"
+                                "b\xE1\x84\x80\xE1\x85\xA1"
+                                "c\xCC\xA7\xCC\x81 d"),
+             "a\xC3\xA9"
+             "b\xEA\xB0\x80"
+             "\xE1\xB8\x89 d");  // é, U+AC00, c-cedilla-acute U+1E09
     CHECK_EQ(std::string(aff::tokenizer_unicode_version()), "14.0.0");
 }
 
@@ -244,9 +275,9 @@ TEST(bpe_merges_by_rank_then_leftmost) {
         tiny_options o;
         o.string_merges = string_merges;
         aff::tokenizer t = tiny(o);
-        CHECK_IDS(aff::tokenizer_encode(t, "abc"), 258);       // ab (0), then ab+c (2)
-        CHECK_IDS(aff::tokenizer_encode(t, "bcc"), 257, 99);   // bc (1) before cc (4)
-        CHECK_IDS(aff::tokenizer_encode(t, "cccc"), 260, 260); // leftmost first
+        CHECK_IDS(aff::tokenizer_encode(t, "abc"), 258);        // ab (0), then ab+c (2)
+        CHECK_IDS(aff::tokenizer_encode(t, "bcc"), 257, 99);    // bc (1) before cc (4)
+        CHECK_IDS(aff::tokenizer_encode(t, "cccc"), 260, 260);  // leftmost first
         CHECK_IDS(aff::tokenizer_encode(t, "ccc"), 260, 99);
         CHECK_IDS(aff::tokenizer_encode(t, " abc"), 32, 258);  // ab (0) beats Ġa (3)
         CHECK_IDS(aff::tokenizer_encode(t, " a"), 259);
@@ -266,7 +297,8 @@ TEST(bpe_long_piece_and_cache) {
     ids want(500, 260);
     want.push_back(99);
     CHECK(aff::tokenizer_encode(t, s) == want);
-    for (int k = 0; k < 3; ++k) CHECK_IDS(aff::tokenizer_encode(t, "abc abc"), 258, 32, 258);  // cached pieces
+    for (int k = 0; k < 3; ++k)
+        CHECK_IDS(aff::tokenizer_encode(t, "abc abc"), 258, 32, 258);  // cached pieces
 }
 
 TEST(nfc_before_bpe_unless_no_normalizer) {
@@ -282,10 +314,10 @@ TEST(added_tokens_split_first_leftmost_longest) {
     aff::tokenizer t = tiny();
     CHECK_IDS(aff::tokenizer_encode(t, "a<|x|>b"), 97, 300, 98);
     CHECK_IDS(aff::tokenizer_encode(t, "<y><y>"), 301, 301);
-    CHECK_IDS(aff::tokenizer_encode(t, "<a>bc"), 304, 99);       // "<a>b" is longer than "<a>"
+    CHECK_IDS(aff::tokenizer_encode(t, "<a>bc"), 304, 99);  // "<a>b" is longer than "<a>"
     CHECK_IDS(aff::tokenizer_encode(t, "<a>c"), 303, 99);
     CHECK_IDS(aff::tokenizer_encode(t, "<|x|"), 60, 124, 120, 124);  // half a token is text: "<|", "x", "|"
-    CHECK_IDS(aff::tokenizer_encode(t, "a  <s>  b"), 97, 305, 98);  // lstrip + rstrip absorb the spaces
+    CHECK_IDS(aff::tokenizer_encode(t, "a  <s>  b"), 97, 305, 98);   // lstrip + rstrip absorb the spaces
     CHECK(aff::tokenizer_is_special(t, 300));
     CHECK(!aff::tokenizer_is_special(t, 301));
     CHECK(!aff::tokenizer_is_special(t, 258));
@@ -297,12 +329,16 @@ TEST(decode_bytes_replacement_and_skip_special) {
     CHECK_EQ(aff::tokenizer_decode(t, {258, 32, 259}), "abc  a");  // 259 is "Ġa"
     CHECK_EQ(aff::tokenizer_decode(t, {97, 300, 98}), "a<|x|>b");
     CHECK_EQ(aff::tokenizer_decode(t, {97, 300, 98}, true), "ab");
-    CHECK_EQ(aff::tokenizer_decode(t, {301, 97}, true), "<y>a");            // not special: kept
-    CHECK_EQ(aff::tokenizer_decode(t, {0xF0, 0x9F, 0x98, 0x80}), "\xF0\x9F\x98\x80");  // bytes join across ids
-    CHECK_EQ(aff::tokenizer_decode(t, {0xE2, 0x82, 97}), "\xEF\xBF\xBD" "a");  // one U+FFFD per maximal subpart
+    CHECK_EQ(aff::tokenizer_decode(t, {301, 97}, true), "<y>a");  // not special: kept
+    CHECK_EQ(aff::tokenizer_decode(t, {0xF0, 0x9F, 0x98, 0x80}),
+             "\xF0\x9F\x98\x80");  // bytes join across ids
+    CHECK_EQ(aff::tokenizer_decode(t, {0xE2, 0x82, 97}),
+             "\xEF\xBF\xBD"
+             "a");  // one U+FFFD per maximal subpart
     CHECK_EQ(aff::tokenizer_decode(t, {0xFF, 0xC3}), "\xEF\xBF\xBD\xEF\xBF\xBD");
-    CHECK_EQ(aff::tokenizer_decode(t, {0xED, 0xA0, 0x80}), "\xEF\xBF\xBD\xEF\xBF\xBD\xEF\xBF\xBD");  // surrogate
-    CHECK_EQ(aff::tokenizer_decode(t, {97, 9999, -1, 302, 98}), "ab");      // unknown ids are skipped
+    CHECK_EQ(aff::tokenizer_decode(t, {0xED, 0xA0, 0x80}),
+             "\xEF\xBF\xBD\xEF\xBF\xBD\xEF\xBF\xBD");                   // surrogate
+    CHECK_EQ(aff::tokenizer_decode(t, {97, 9999, -1, 302, 98}), "ab");  // unknown ids are skipped
     const std::string s = "x'Ll  \n\t3!\xE4\xBD\xA0\xF0\x9F\x98\x81 <y>";
     CHECK_EQ(aff::tokenizer_decode(t, aff::tokenizer_encode(t, s)), s);
 }
@@ -310,12 +346,14 @@ TEST(decode_bytes_replacement_and_skip_special) {
 // --- refusals ---------------------------------------------------------------------------------------
 
 TEST(refuses_what_it_does_not_implement) {
-    auto expect = [](const tiny_options& o, aff::errc code, const std::string& field, const std::string& word) {
+    auto expect = [](const tiny_options& o, aff::errc code, const std::string& field,
+                     const std::string& word) {
         aff::error e = load_error(o);
         CHECK(e.code == code);
         CHECK_EQ(e.field, field);
         CHECK_EQ(e.file, "bad/tokenizer.json");
-        if (e.message.find(word) == std::string::npos) aff_test::fail(__FILE__, __LINE__, "message: " + e.message);
+        if (e.message.find(word) == std::string::npos)
+            aff_test::fail(__FILE__, __LINE__, "message: " + e.message);
     };
     tiny_options o;
     o.model_type = "WordPiece";
@@ -325,7 +363,8 @@ TEST(refuses_what_it_does_not_implement) {
     o = {};
     o.pre_tokenizer = R"({"type": "ByteLevel", "add_prefix_space": false, "use_regex": true})";
     expect(o, aff::errc::unsupported, "pre_tokenizer.type", "ByteLevel");
-    o.pre_tokenizer = R"({"type": "Sequence", "pretokenizers": [{"type": "Split", "pattern": {"Regex": "\\s+"},
+    o.pre_tokenizer =
+        R"({"type": "Sequence", "pretokenizers": [{"type": "Split", "pattern": {"Regex": "\\s+"},
                           "behavior": "Isolated", "invert": false}, {"type": "ByteLevel", "use_regex": false}]})";
     expect(o, aff::errc::unsupported, "pre_tokenizer.pretokenizers[0].pattern", "Qwen2");
     o.pre_tokenizer = std::string(R"({"type": "Sequence", "pretokenizers": [)") + k_qwen2_split +
@@ -369,8 +408,10 @@ const aff::tokenizer* real_tokenizer() {
             std::fclose(f);
         }
         auto r = aff::tokenizer_load(text, AFF_QWEN_TOKENIZER_JSON);
-        if (r) t = r.value();
-        else std::printf("  %s\n", aff::error_string(r.error()).c_str());
+        if (r)
+            t = r.value();
+        else
+            std::printf("  %s\n", aff::error_string(r.error()).c_str());
     }
     return t.data ? &t : nullptr;
 }
@@ -391,11 +432,14 @@ TEST(real_vocabulary_published_ids) {
     CHECK_EQ(aff::tokenizer_token_id(*t, "<|im_end|>"), 151645);
     CHECK_EQ(aff::tokenizer_token_id(*t, "<|image_pad|>"), 151655);
     CHECK(aff::tokenizer_is_special(*t, 151645));
-    CHECK(!aff::tokenizer_is_special(*t, 151657));  // <tool_call> is not special
+    CHECK(!aff::tokenizer_is_special(*t, 151657));            // <tool_call> is not special
     CHECK_EQ(aff::tokenizer_vocab_size(*t), size_t(151669));  // 151643 + 26 added (Qwen3's file)
     CHECK_EQ(aff::tokenizer_decode(*t, {151644, 872, 198, 9707}, true), "user\nHello");
     // U+0085 is White_Space: " " and "\u0085b" are separate pieces; the ids are the pieces' BPE.
-    CHECK_IDS(aff::tokenizer_encode(*t, "a \xC2\x85" "b"), 64, 220, 126, 227, 65);
+    CHECK_IDS(aff::tokenizer_encode(*t,
+                                    "a \xC2\x85"
+                                    "b"),
+              64, 220, 126, 227, 65);
 }
 #endif
 

@@ -87,6 +87,7 @@ def encode_text_report():
 def encode_json_and_model_dir():
     p = run("tokenize", "--model", model_dir, "--text", "<|im_start|>hel\u00e9", "--json", check=0)
     j = json.loads(p.stdout)
+    assert j["format"] == "affordance-tokenize" and j["version"] == 1, j
     assert j["tokenizer"] == small, j["tokenizer"]
     assert j["vocab_size"] == 265, j["vocab_size"]
     # <|im_start|>, he (256), l (108), é as bytes C3 A9.

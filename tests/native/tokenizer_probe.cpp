@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
     aff::native::for_each_line(lines.value(), [&](int64_t no, std::string_view line) {
         nlohmann::json in = nlohmann::json::parse(line, nullptr, false);
         if (in.is_discarded() || !in.contains("text") || !in["text"].is_string()) {
-            std::fprintf(stderr, "%s:%lld: not a {\"text\": ...} line\n", argv[2], static_cast<long long>(no));
+            std::fprintf(stderr, "%s:%lld: not a {\"text\": ...} line\n", argv[2],
+                         static_cast<long long>(no));
             rc = 1;
             return false;
         }

@@ -43,8 +43,12 @@ struct chat_item {
     bool image = false;
     std::string text;
 };
-inline chat_item chat_image() { return chat_item{true, {}}; }
-inline chat_item chat_text(std::string text) { return chat_item{false, std::move(text)}; }
+inline chat_item chat_image() {
+    return chat_item{true, {}};
+}
+inline chat_item chat_text(std::string text) {
+    return chat_item{false, std::move(text)};
+}
 
 // An image's grid in patches (image_grid_thw of the image processor).
 struct image_grid {
@@ -52,15 +56,20 @@ struct image_grid {
 };
 
 // The inference prompt: system turn, one user turn with `items` in order, the generation prompt.
-std::string qwen_chat_prompt(const std::vector<chat_item>& items, std::string_view system = k_qwen_default_system);
+std::string qwen_chat_prompt(const std::vector<chat_item>& items,
+                             std::string_view system = k_qwen_default_system);
 // The TRAIN prompt: `user_text` as a string content ("<image>\n..."), every "<image>" replaced.
-std::string qwen_chat_prompt_train(std::string_view user_text, std::string_view system = k_qwen_default_system);
+std::string qwen_chat_prompt_train(std::string_view user_text,
+                                   std::string_view system = k_qwen_default_system);
 
-// Number of pads an image of `grid` takes: t*h*w / merge^2; an error when a size is < 1 or it does not divide.
+// Number of pads an image of `grid` takes: t*h*w / merge^2; an error when a size is < 1 or it does not
+// divide.
 result<int64_t> qwen_chat_image_tokens(const image_grid& grid, int64_t merge_size, size_t index = 0);
 // `ids` with the k-th <|image_pad|> replaced by qwen_chat_image_tokens(grids[k]) copies of it.
-result<std::vector<int32_t>> qwen_chat_expand_image_pads(const tokenizer& tok, const std::vector<int32_t>& ids,
-                                                         const std::vector<image_grid>& grids, int64_t merge_size);
+result<std::vector<int32_t>> qwen_chat_expand_image_pads(const tokenizer& tok,
+                                                         const std::vector<int32_t>& ids,
+                                                         const std::vector<image_grid>& grids,
+                                                         int64_t merge_size);
 // qwen_chat_prompt + tokenizer_encode + qwen_chat_expand_image_pads.
 result<std::vector<int32_t>> qwen_chat_encode(const tokenizer& tok, const std::vector<chat_item>& items,
                                               const std::vector<image_grid>& grids, int64_t merge_size,
