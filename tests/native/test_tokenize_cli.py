@@ -166,4 +166,20 @@ if real:
         back = json.loads(run("tokenize", "--tokenizer", real, "--decode", ids, "--json", check=0).stdout)
         assert back["text"] == text, (back["text"], text)
 
+    @case
+    def qwen25_added_tokens_think_is_not_a_token():
+        # Qwen2.5-VL's tokenizer.json has the npm file's vocabulary and merges but only the first 22 added
+        # tokens (151643-151664): without Qwen3's <think> (151667), "<think>" is plain text.
+        with open(real, encoding="utf-8") as f:
+            t = json.load(f)
+        t["added_tokens"] = [a for a in t["added_tokens"] if a["id"] <= 151664]
+        assert len(t["added_tokens"]) == 22, len(t["added_tokens"])
+        q25 = os.path.join(tmp, "qwen25_tokenizer.json")
+        with open(q25, "w", encoding="utf-8") as f:
+            json.dump(t, f, ensure_ascii=False)
+        j = json.loads(run("tokenize", "--tokenizer", q25, "--text", "<think>", "--json", check=0).stdout)
+        assert j["ids"] == [13708, 766, 29] and j["vocab_size"] == 151665, j
+        j = json.loads(run("tokenize", "--tokenizer", real, "--text", "<think>", "--json", check=0).stdout)
+        assert j["ids"] == [151667] and j["vocab_size"] == 151669, j
+
 finish()
