@@ -25,3 +25,10 @@ if(AFF_DEBIAN_PYTHON)
                    ${CMAKE_CURRENT_BINARY_DIR}/tokenize_cli_tmp "${aff_real_tokenizer}")
   set_tests_properties(tokenize_cli PROPERTIES LABELS integration TIMEOUT 120)
 endif()
+# engine/src/unicode_tables.cpp is what tools/gen_unicode_tables.py writes (with Debian 12's Python, Unicode 14.0).
+if(AFF_DEBIAN_PYTHON)
+  add_test(NAME unicode_tables_generated
+           COMMAND ${AFF_DEBIAN_PYTHON} ${CMAKE_SOURCE_DIR}/tools/gen_unicode_tables.py --check
+                   ${CMAKE_SOURCE_DIR}/engine/src/unicode_tables.cpp)
+  set_tests_properties(unicode_tables_generated PROPERTIES LABELS golden)
+endif()
