@@ -340,6 +340,218 @@ void split_added(const tokenizer_data& d, std::string_view text, bool want_norma
 
 // --- loading ----------------------------------------------------------------------------------------
 
+// model.vocab and model.merges as the streaming parser reads them: the 151k entries of each never become
+// JSON values (the rest of the file does, into a DOM where both fields are left null).
+struct raw_model {
+    bool have_vocab = false, have_merges = false;
+    std::vector<std::pair<std::string, int64_t>> vocab;
+    std::vector<std::pair<std::string, std::string>> merges;  // a string merge has second empty
+    std::vector<uint8_t> merge_is_pair;
+    std::string bad_field, bad_message;  // the first malformed entry
+};
+
+class tokenizer_sax {
+  public:
+    tokenizer_sax(json& root, raw_model& raw) : dom_(root, false), raw_(raw) {}
+    size_t error_position = 0;
+    std::string error_message;
+
+    bool null() {
+        return scalar("null", [&] { return dom_.null(); });
+    }
+    bool boolean(bool v) {
+        return scalar("a boolean", [&] { return dom_.boolean(v); });
+    }
+    bool number_integer(json::number_integer_t v) {
+        if (mode_ == mode::vocab && inner_ == 0) {
+            raw_.vocab.emplace_back(std::move(vkey_), int64_t(v));
+            return true;
+        }
+        return scalar("an integer", [&] { return dom_.number_integer(v); });
+    }
+    bool number_unsigned(json::number_unsigned_t v) {
+        if (mode_ == mode::vocab && inner_ == 0) {
+            raw_.vocab.emplace_back(std::move(vkey_), v > 0x7FFFFFFFFFFFull ? int64_t(-1) : int64_t(v));
+            return true;
+        }
+        return scalar("an integer", [&] { return dom_.number_unsigned(v); });
+    }
+    bool number_float(json::number_float_t v, const json::string_t& t) {
+        return scalar("a number", [&] { return dom_.number_float(v, t); });
+    }
+    bool string(json::string_t& v) {
+        if (mode_ == mode::merges && inner_ == 0) {
+            raw_.merges.emplace_back(std::move(v), std::string());
+            raw_.merge_is_pair.push_back(0);
+            return true;
+        }
+        if (mode_ == mode::merges && inner_ == 1) {
+            pair_.push_back(std::move(v));
+            return true;
+        }
+        return scalar("a string", [&] { return dom_.string(v); });
+    }
+    bool binary(json::binary_t& v) {
+        return scalar("binary", [&] { return dom_.binary(v); });
+    }
+    bool start_object(std::size_t n) {
+        if (mode_ != mode::normal) return nested("an object");
+        if (in_model_ && depth_ == 2 && pending_ == 1) {
+            mode_ = mode::vocab;
+            inner_ = 0;
+            raw_.have_vocab = true;
+            pending_ = 0;
+            return dom_.null();
+        }
+        ++depth_;
+        if (depth_ == 2 && model_key_) in_model_ = true;
+        model_key_ = false;
+        pending_ = 0;
+        return dom_.start_object(n);
+    }
+    bool key(json::string_t& k) {
+        if (mode_ == mode::vocab) {
+            if (inner_ == 0) vkey_ = std::move(k);
+            return true;
+        }
+        if (mode_ == mode::merges) return true;
+        model_key_ = depth_ == 1 && k == "model";
+        pending_ = in_model_ && depth_ == 2 ? (k == "vocab" ? 1 : k == "merges" ? 2 : 0) : 0;
+        return dom_.key(k);
+    }
+    bool end_object() {
+        if (mode_ == mode::vocab) {
+            if (inner_ == 0) {
+                mode_ = mode::normal;
+                return true;
+            }
+            --inner_;
+            return true;
+        }
+        if (mode_ == mode::merges) {
+            --inner_;
+            return true;
+        }
+        if (depth_ == 2 && in_model_) in_model_ = false;
+        --depth_;
+        return dom_.end_object();
+    }
+    bool start_array(std::size_t n) {
+        if (mode_ == mode::merges) {
+            if (inner_ == 0)
+                pair_.clear();
+            else
+                bad("a merge must be a string or a pair of strings");
+            ++inner_;
+            return true;
+        }
+        if (mode_ == mode::vocab) return nested("an array");
+        if (in_model_ && depth_ == 2 && pending_ == 2) {
+            mode_ = mode::merges;
+            inner_ = 0;
+            raw_.have_merges = true;
+            pending_ = 0;
+            return dom_.null();
+        }
+        ++depth_;
+        model_key_ = false;
+        pending_ = 0;
+        return dom_.start_array(n);
+    }
+    bool end_array() {
+        if (mode_ == mode::merges) {
+            if (inner_ == 0) {
+                mode_ = mode::normal;
+                return true;
+            }
+            if (--inner_ == 0) {
+                if (pair_.size() == 2) {
+                    raw_.merges.emplace_back(std::move(pair_[0]), std::move(pair_[1]));
+                    raw_.merge_is_pair.push_back(1);
+                } else {
+                    bad("a merge pair must hold exactly two strings, got " + std::to_string(pair_.size()));
+                    raw_.merges.emplace_back();
+                    raw_.merge_is_pair.push_back(1);
+                }
+            }
+            return true;
+        }
+        if (mode_ == mode::vocab) {
+            --inner_;
+            return true;
+        }
+        --depth_;
+        return dom_.end_array();
+    }
+    template <class Exception>
+    bool parse_error(std::size_t pos, const std::string& last_token, const Exception& ex) {
+        error_position = pos;
+        error_message = ex.what();
+        auto colon = error_message.find(": ");
+        if (colon != std::string::npos && error_message.find("parse error") != std::string::npos)
+            error_message = error_message.substr(colon + 2);
+        if (!last_token.empty() && last_token.size() < 40) error_message += " (near '" + last_token + "')";
+        return false;
+    }
+
+  private:
+    enum class mode { normal, vocab, merges };
+
+    template <class F>
+    bool scalar(const char* what, F&& forward) {
+        if (mode_ == mode::vocab) {
+            if (inner_ == 0)
+                bad_vocab(std::string("a vocabulary id must be an integer in [0, 2^31-1), got ") + what);
+            return true;
+        }
+        if (mode_ == mode::merges) {
+            if (inner_ == 0) {
+                bad(std::string(
+                        "a merge must be a string \"left right\" or a pair [\"left\", \"right\"], got ") +
+                    what);
+                raw_.merges.emplace_back();
+                raw_.merge_is_pair.push_back(0);
+            } else {
+                pair_.push_back({});
+                bad(std::string("a merge pair must hold two strings, got ") + what);
+            }
+            return true;
+        }
+        model_key_ = false;
+        pending_ = 0;
+        return forward();
+    }
+    bool nested(const char* what) {
+        if (mode_ == mode::vocab && inner_ == 0)
+            bad_vocab(std::string("a vocabulary id must be an integer in [0, 2^31-1), got ") + what);
+        else if (mode_ == mode::merges && inner_ == 0)
+            bad(std::string("a merge must be a string or a pair of strings, got ") + what);
+        ++inner_;
+        return true;
+    }
+    void bad_vocab(const std::string& msg) {
+        if (!raw_.bad_field.empty()) return;
+        raw_.bad_field = "model.vocab." + vkey_;
+        raw_.bad_message = msg;
+    }
+    void bad(const std::string& msg) {
+        if (!raw_.bad_field.empty()) return;
+        raw_.bad_field = "model.merges[" + std::to_string(raw_.merges.size()) + "]";
+        raw_.bad_message = msg;
+    }
+
+    nlohmann::detail::json_sax_dom_parser<json> dom_;
+    raw_model& raw_;
+    mode mode_ = mode::normal;
+    int depth_ = 0;           // open containers (outside vocab / merges)
+    bool model_key_ = false;  // the last key at depth 1 was "model"
+    bool in_model_ = false;   // inside the model object (depth 2)
+    int pending_ = 0;         // inside model: 1 after the key "vocab", 2 after "merges"
+    int inner_ = 0;           // nesting inside vocab / merges
+    std::string vkey_;
+    std::vector<std::string> pair_;
+};
+
 status check_type(const json& obj, const char* key, const char* want, const std::string& file,
                   const std::string& path, const char* what) {
     auto it = obj.find(key);
@@ -449,7 +661,7 @@ status check_decoder(const json& root, const std::string& file) {
     return check_type(*it, "type", "ByteLevel", file, "decoder", "decoder");
 }
 
-status load_model(const json& root, const std::string& file, tokenizer_data& d) {
+status load_model(const json& root, raw_model& raw, const std::string& file, tokenizer_data& d) {
     auto mit = root.find("model");
     if (mit == root.end() || !mit->is_object())
         return tok_error(errc::missing_field, file, "model", "tokenizer.json has no \"model\" object");
@@ -475,22 +687,22 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
     }
     d.ignore_merges = bool_field(m, "ignore_merges", false);
 
-    auto vit = m.find("vocab");
-    if (vit == m.end() || !vit->is_object())
+    if (!raw.bad_field.empty()) return tok_error(errc::wrong_type, file, raw.bad_field, raw.bad_message);
+    if (!raw.have_vocab)
         return tok_error(errc::missing_field, file, "model.vocab",
                          "model.vocab must be an object token -> id");
-    d.token_to_id.reserve(vit->size() * 2);
+    d.token_to_id.reserve(raw.vocab.size() * 2);
     int32_t max_id = -1;
-    for (auto it = vit->begin(); it != vit->end(); ++it) {
-        if (!it.value().is_number_integer() || it.value().get<int64_t>() < 0 ||
-            it.value().get<int64_t>() > 0x7FFFFFFE)
-            return tok_error(
-                errc::wrong_type, file, "model.vocab." + it.key(),
-                "a vocabulary id must be an integer in [0, 2^31-1), got " + json_text_of(it.value()));
-        int32_t id = int32_t(it.value().get<int64_t>());
-        d.token_to_id.emplace(it.key(), id);
+    for (auto& [tok, v] : raw.vocab) {
+        if (v < 0 || v > 0x7FFFFFFE)
+            return tok_error(errc::wrong_type, file, "model.vocab." + tok,
+                             "a vocabulary id must be an integer in [0, 2^31-1), got " + std::to_string(v));
+        int32_t id = int32_t(v);
+        d.token_to_id[tok] = id;  // a repeated key keeps its last id, as a JSON object does
         max_id = std::max(max_id, id);
     }
+    raw.vocab.clear();
+    raw.vocab.shrink_to_fit();
     d.id_to_token.assign(size_t(max_id + 1), std::string());
     d.id_kind.assign(size_t(max_id + 1), 0);
     for (const auto& [tok, id] : d.token_to_id) {
@@ -514,35 +726,34 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
         d.byte_id[b] = it->second;
     }
 
-    auto git = m.find("merges");
-    if (git == m.end() || !git->is_array())
+    if (!raw.have_merges)
         return tok_error(errc::missing_field, file, "model.merges", "model.merges must be an array");
-    d.merges.reserve(git->size() * 2);
+    d.merges.reserve(raw.merges.size() * 2);
     std::string a, b;
-    for (size_t k = 0; k < git->size(); ++k) {
-        const json& e = (*git)[k];
+    for (size_t k = 0; k < raw.merges.size(); ++k) {
         const std::string path = "model.merges[" + std::to_string(k) + "]";
-        if (e.is_string()) {
-            const std::string& s = e.get_ref<const std::string&>();
+        const bool pair = raw.merge_is_pair[k];
+        const auto text_of = [&] {
+            return json_text_of(pair ? json::array({raw.merges[k].first, raw.merges[k].second})
+                                     : json(raw.merges[k].first));
+        };
+        if (!pair) {
+            const std::string& s = raw.merges[k].first;
             size_t sp = s.find(' ');
             if (sp == std::string::npos || sp == 0 || sp + 1 == s.size() ||
                 s.find(' ', sp + 1) != std::string::npos)
                 return tok_error(errc::wrong_type, file, path,
-                                 "a merge string must be \"left right\", got " + json_text_of(e));
+                                 "a merge string must be \"left right\", got " + text_of());
             a.assign(s, 0, sp);
             b.assign(s, sp + 1, std::string::npos);
-        } else if (e.is_array() && e.size() == 2 && e[0].is_string() && e[1].is_string()) {
-            a = e[0].get<std::string>();
-            b = e[1].get<std::string>();
         } else {
-            return tok_error(errc::wrong_type, file, path,
-                             "a merge must be a string \"left right\" or a pair [\"left\", \"right\"], got " +
-                                 json_text_of(e));
+            a = raw.merges[k].first;
+            b = raw.merges[k].second;
         }
         auto ia = d.token_to_id.find(a), ib = d.token_to_id.find(b), iab = d.token_to_id.find(a + b);
         if (ia == d.token_to_id.end() || ib == d.token_to_id.end() || iab == d.token_to_id.end())
             return tok_error(errc::missing_field, file, path,
-                             "merge " + json_text_of(e) + " names a token the vocabulary lacks (\"" +
+                             "merge " + text_of() + " names a token the vocabulary lacks (\"" +
                                  (ia == d.token_to_id.end()   ? a
                                   : ib == d.token_to_id.end() ? b
                                                               : a + b) +
@@ -609,14 +820,22 @@ status load_added(const json& root, const std::string& file, tokenizer_data& d) 
 
 result<tokenizer> tokenizer_load(std::string_view json_text, const std::string& file) {
     json root;
-    if (auto s = detail::json_parse(json_text, root); !s) {
-        s.error().file = file;
-        return s.error();
+    raw_model raw;
+    {
+        tokenizer_sax sax(root, raw);
+        if (!json::sax_parse(json_text.begin(), json_text.end(), &sax, nlohmann::detail::input_format_t::json,
+                             true)) {
+            error e = tok_error(errc::parse_error, file, "",
+                                "malformed JSON: " + (sax.error_message.empty() ? std::string("syntax error")
+                                                                                : sax.error_message));
+            e.column = sax.error_position > 0 ? int64_t(sax.error_position) - 1 : 0;
+            return e;
+        }
     }
     if (!root.is_object())
         return tok_error(errc::wrong_type, file, "", "a tokenizer.json must be a JSON object");
     auto d = std::make_shared<tokenizer_data>();
-    if (auto s = load_model(root, file, *d); !s) return s.error();
+    if (auto s = load_model(root, raw, file, *d); !s) return s.error();
     if (auto s = check_normalizer(root, file, d->nfc); !s) return s.error();
     if (auto s = check_pre_tokenizer(root, file); !s) return s.error();
     if (auto s = check_decoder(root, file); !s) return s.error();

@@ -88,6 +88,7 @@ struct tiny_options {
         R"({"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": false})";
     std::string added;        // default: the list below
     std::string extra_merge;  // appended to the merges
+    std::string extra_vocab;  // appended to the vocabulary
     bool drop_byte_0x41 = false;
 };
 
@@ -102,6 +103,7 @@ std::string tiny_json(const tiny_options& o = {}) {
     }
     const std::string G = byte_symbol(' ');  // "Ġ"
     vocab += R"(, "ab": 256, "bc": 257, "abc": 258, ")" + G + R"(a": 259, "cc": 260)";
+    if (!o.extra_vocab.empty()) vocab += ", " + o.extra_vocab;
     const char* pairs[][2] = {{"a", "b"}, {"b", "c"}, {"ab", "c"}, {"", "a"}, {"c", "c"}};
     std::string merges;
     for (auto& p : pairs) {
@@ -379,6 +381,19 @@ TEST(refuses_what_it_does_not_implement) {
     o = {};
     o.extra_merge = R"(["q", "zz"])";
     expect(o, aff::errc::missing_field, "model.merges[5]", "zz");
+    o.extra_merge = "5";
+    expect(o, aff::errc::wrong_type, "model.merges[5]", "merge");
+    o.extra_merge = R"(["a", "b", "c"])";
+    expect(o, aff::errc::wrong_type, "model.merges[5]", "two strings");
+    o.extra_merge = R"("ab")";
+    expect(o, aff::errc::wrong_type, "model.merges[5]", "left right");
+    o = {};
+    o.extra_vocab = R"("zz": "7")";
+    expect(o, aff::errc::wrong_type, "model.vocab.zz", "integer");
+    o.extra_vocab = R"("zz": -3)";
+    expect(o, aff::errc::wrong_type, "model.vocab.zz", "integer");
+    o.extra_vocab = R"("zz": {"id": 7})";
+    expect(o, aff::errc::wrong_type, "model.vocab.zz", "integer");
     o = {};
     o.drop_byte_0x41 = true;
     expect(o, aff::errc::missing_field, "model.vocab", "byte 65");
