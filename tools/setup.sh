@@ -19,6 +19,8 @@ done
 pkgs=(g++ cmake ninja-build pkg-config nlohmann-json3-dev libstb-dev libcli11-dev)
 # Benchmark baseline (numpy) and test helpers (Debian's python3 for generators and the baseline).
 pkgs+=(python3 python3-numpy)
+# The tokenizer's Python reference (tests/native/test_tokenizer_oracle.py): the `regex` module (\p{L}, (?i:)).
+pkgs+=(python3-regex)
 # The UMD importer test writes .mat files with scipy.io.savemat (an independent MAT-file writer).
 pkgs+=(python3-scipy)
 # The reward: the Python module (pybind11), WordNet data for the default profile's similarity,

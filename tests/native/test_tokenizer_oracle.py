@@ -12,9 +12,14 @@ ZWJ sequences, flags, special and added tokens inline (and broken halves of them
 Each must give the oracle's ids exactly, and decode(encode(x)) must give NFC(x) (Python's unicodedata):
 x itself when x is already NFC.
 
-Left out of the generator, on purpose: U+0085 and U+FEFF, where JavaScript's \\s differs from the
-Unicode White_Space property that Hugging Face's Rust regex engines use for \\s (the engine follows the
-Rust side; engine.tokenizer tests those two by hand).
+Left out of the generator for the JS oracle, on purpose: U+0085 and U+FEFF, where JavaScript's \\s differs
+from the Unicode White_Space property that Hugging Face's Rust regex engines use for \\s (the engine follows
+the Rust side).
+
+A second reference, written here in Python (Debian's python3-regex for the split with the file's own
+pattern, unicodedata for NFC, GPT-2's merge loop for BPE), takes the same strings plus those characters
+(U+0085, U+FEFF, U+001C, LATIN SMALL LETTER LONG S after an apostrophe): the `regex` module's \\s is
+White_Space and its (?i) folds like Oniguruma's.
 """
 import json
 import os
@@ -85,6 +90,77 @@ def generate(n, seed):
     return out
 
 
+def bytes_to_unicode():
+    keep = list(range(33, 127)) + list(range(161, 173)) + list(range(174, 256))
+    table, n = {}, 0
+    for b in range(256):
+        if b in keep:
+            table[b] = chr(b)
+        else:
+            table[b] = chr(256 + n)
+            n += 1
+    return table
+
+
+def python_reference(path):
+    """encode(text) of an independent Python transcription of the HF pipeline for this tokenizer.json."""
+    import regex
+    with open(path, encoding="utf-8") as f:
+        t = json.load(f)
+    vocab = t["model"]["vocab"]
+    ranks = {}
+    for i, m in enumerate(t["model"]["merges"]):
+        a, b = m if isinstance(m, list) else m.split(" ")
+        ranks.setdefault((a, b), i)
+    rx = regex.compile(t["pre_tokenizer"]["pretokenizers"][0]["pattern"]["Regex"])
+    added = sorted(((a["content"], a["id"]) for a in t["added_tokens"]), key=lambda x: -len(x[0]))
+    b2u = bytes_to_unicode()
+    cache = {}
+
+    def bpe(piece):
+        if piece in cache:
+            return cache[piece]
+        word = [b2u[b] for b in piece.encode("utf-8")]
+        while len(word) > 1:
+            r, k = min((ranks.get((word[i], word[i + 1]), 1 << 62), i) for i in range(len(word) - 1))
+            if r == 1 << 62:
+                break
+            a, b = word[k], word[k + 1]
+            new, i = [], 0
+            while i < len(word):  # every occurrence of the best pair, left to right (GPT-2's loop)
+                if i + 1 < len(word) and word[i] == a and word[i + 1] == b:
+                    new.append(a + b)
+                    i += 2
+                else:
+                    new.append(word[i])
+                    i += 1
+            word = new
+        cache[piece] = [vocab[w] for w in word]
+        return cache[piece]
+
+    def encode(text):
+        ids, start, i = [], 0, 0
+        segments = []
+        while i < len(text):
+            hit = next(((c, tid) for c, tid in added if text.startswith(c, i)), None)
+            if hit is None:
+                i += 1
+                continue
+            segments.append(text[start:i])
+            segments.append(hit[1])
+            i += len(hit[0])
+            start = i
+        segments.append(text[start:])
+        for seg in segments:
+            if isinstance(seg, int):
+                ids.append(seg)
+            else:
+                for piece in rx.findall(unicodedata.normalize("NFC", seg)):
+                    ids += bpe(piece)
+        return ids
+    return encode
+
+
 def run_both(texts, name):
     path = os.path.join(tmp, name + ".jsonl")
     with open(path, "w", encoding="utf-8") as f:
@@ -143,5 +219,40 @@ def named_cases_match_the_js_oracle():
     oracle, ours = run_both(texts, "named")
     compare(texts, oracle, ours)
 
+
+try:
+    import regex  # noqa: F401
+    have_regex = True
+except ImportError:
+    have_regex = False
+    print("note: python3-regex is missing (tools/setup.sh installs it): the Python reference case is left out")
+
+if have_regex:
+    @case
+    def generated_strings_match_the_python_reference():
+        rng = random.Random(99)
+        extra = ["\u0085", "\ufeff", "\x1c", "'\u017f", "'\u017fa", " \u0085 ", "a\u0085\u0085b", "\ufeff\ufeffx"]
+        texts = []
+        for t in generate(2000, seed=13):
+            if rng.random() < 0.5:
+                k = rng.randint(0, len(t))
+                t = t[:k] + rng.choice(extra) + t[k:]
+            texts.append(t)
+        encode = python_reference(tokenizer_json)
+        expected = [encode(t) for t in texts]
+        path = os.path.join(tmp, "python_ref.jsonl")
+        with open(path, "w", encoding="utf-8") as f:
+            for t in texts:
+                f.write(json.dumps({"text": t}) + "\n")
+        p = subprocess.run([probe, tokenizer_json, path], capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr[-2000:]
+        ours = [json.loads(l) for l in p.stdout.split("\n") if l.strip()]
+        assert len(ours) == len(texts)
+        bad = [(t, e, u["ids"]) for t, e, u in zip(texts, expected, ours) if e != u["ids"]]
+        assert not bad, f"{len(bad)} of {len(texts)} differ; first: " + "; ".join(
+            f"{t!r}: python {e} ours {u}" for t, e, u in bad[:5])
+        with_extra = sum(1 for t in texts if any(x in t for x in extra))
+        assert with_extra > 500, with_extra
+        print(f"     {len(texts)} strings ({with_extra} with U+0085/U+FEFF/U+001C/long s), identical ids")
 
 finish()
