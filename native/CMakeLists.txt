@@ -76,3 +76,5 @@ add_subdirectory(python)
 
 # .npy files (io/npy.cpp) and `affordance preprocess` (the Qwen2.5-VL image processor, tasks/preprocess.cpp).
 target_sources(aff_native PRIVATE io/npy.cpp tasks/preprocess.cpp cli/preprocess_cmd.cpp)
+# `affordance tokenize` (cli/tokenize_cmd.cpp) over tasks/tokenize (loaders other commands reuse).
+target_sources(aff_native PRIVATE tasks/tokenize.cpp cli/tokenize_cmd.cpp)

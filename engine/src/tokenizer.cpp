@@ -35,6 +35,7 @@ struct tokenizer_data {
     std::unordered_map<uint64_t, merge_info> merges;  // (left id << 32 | right id) -> rank, merged id
     int32_t byte_id[256] = {};                        // id of each byte's bytes_to_unicode symbol
     std::vector<added_token> added;                   // sorted by content length, longest first
+    bool added_first[2][256] = {};                    // [normalized][byte]: some added token starts with it
     bool nfc = false;
     bool ignore_merges = false;
 
@@ -89,25 +90,22 @@ std::string json_text_of(const json& v) {
 
 // --- the Qwen2 split --------------------------------------------------------------------------------
 
-struct cp_seq {
-    std::vector<uint32_t> cp;
-    std::vector<uint8_t> fl;     // unicode flags
-    std::vector<size_t> offset;  // byte offset of each code point; offset[n] = text size
-};
-
-void decode_seq(std::string_view text, cp_seq& s) {
-    s.cp.clear();
-    s.fl.clear();
-    s.offset.clear();
-    for (size_t i = 0; i < text.size();) {
-        size_t len;
-        uint32_t c = detail::utf8_next(text, i, len);
-        s.cp.push_back(c);
-        s.fl.push_back(c == detail::k_invalid_cp ? 0 : detail::unicode_flags(c));
-        s.offset.push_back(i);
-        i += len;
+// Decodes the character at s[i] (len = its byte length); an invalid byte is an "other" character.
+inline uint8_t flags_at(std::string_view s, size_t i, size_t& len, uint32_t& cp) {
+    unsigned char b = static_cast<unsigned char>(s[i]);
+    if (b < 0x80) {
+        len = 1;
+        cp = b;
+    } else {
+        cp = detail::utf8_next(s, i, len);
+        if (cp == detail::k_invalid_cp) return 0;
     }
-    s.offset.push_back(text.size());
+    return detail::unicode_flags(cp);
+}
+inline uint8_t flags_at(std::string_view s, size_t i) {
+    size_t len;
+    uint32_t cp;
+    return flags_at(s, i, len, cp);
 }
 
 uint32_t fold_ascii(uint32_t c) {
@@ -116,66 +114,86 @@ uint32_t fold_ascii(uint32_t c) {
     return c;
 }
 
-// The end (code point index) of the match that starts at i. Mirrors the alternatives of the pattern
-// in order; the first that matches wins (regex alternation), each with its own backtracking.
-size_t split_match(const cp_seq& s, size_t i) {
-    const size_t n = s.cp.size();
-    const auto letter = [&](size_t k) { return (s.fl[k] & detail::k_uc_letter) != 0; };
-    const auto number = [&](size_t k) { return (s.fl[k] & detail::k_uc_number) != 0; };
-    const auto space = [&](size_t k) { return (s.fl[k] & detail::k_uc_space) != 0; };
-    const auto newline = [&](size_t k) { return s.cp[k] == '\r' || s.cp[k] == '\n'; };
-    const auto other = [&](size_t k) { return !letter(k) && !number(k) && !space(k); };
+constexpr uint8_t k_letter = detail::k_uc_letter, k_number = detail::k_uc_number,
+                  k_space = detail::k_uc_space;
+inline bool is_other(uint8_t f) {
+    return (f & (k_letter | k_number | k_space)) == 0;
+}
+inline bool is_newline(uint32_t c) {
+    return c == '\r' || c == '\n';
+}
+
+// The end (byte offset) of the match that starts at byte i < s.size(). Mirrors the pattern's
+// alternatives in order; the first that matches wins (regex alternation), each with its own backtracking.
+size_t split_match(std::string_view s, size_t i) {
+    const size_t n = s.size();
+    size_t l0;
+    uint32_t c0;
+    const uint8_t f0 = flags_at(s, i, l0, c0);
+    const size_t i1 = i + l0;
     // 1. (?i:'s|'t|'re|'ve|'m|'ll|'d)
-    if (s.cp[i] == '\'' && i + 1 < n) {
-        uint32_t a = fold_ascii(s.cp[i + 1]);
-        if (a == 's' || a == 't' || a == 'm' || a == 'd') return i + 2;
-        if (i + 2 < n) {
-            uint32_t b = fold_ascii(s.cp[i + 2]);
-            if ((a == 'r' && b == 'e') || (a == 'v' && b == 'e') || (a == 'l' && b == 'l')) return i + 3;
+    if (c0 == '\'' && i1 < n) {
+        size_t l1, l2;
+        uint32_t a, b;
+        flags_at(s, i1, l1, a);
+        a = fold_ascii(a);
+        if (a == 's' || a == 't' || a == 'm' || a == 'd') return i1 + l1;
+        const size_t i2 = i1 + l1;
+        if (i2 < n) {
+            flags_at(s, i2, l2, b);
+            b = fold_ascii(b);
+            if ((a == 'r' && b == 'e') || (a == 'v' && b == 'e') || (a == 'l' && b == 'l')) return i2 + l2;
         }
     }
     // 2. [^\r\n\p{L}\p{N}]?\p{L}+
     {
         size_t k = i;
-        if (!letter(i) && !newline(i) && !number(i) && i + 1 < n && letter(i + 1)) k = i + 1;
-        if (letter(k)) {
-            while (k < n && letter(k)) ++k;
+        if (!(f0 & (k_letter | k_number)) && !is_newline(c0) && i1 < n && (flags_at(s, i1) & k_letter))
+            k = i1;
+        if (k != i || (f0 & k_letter)) {
+            while (k < n) {
+                size_t l;
+                uint32_t c;
+                if (!(flags_at(s, k, l, c) & k_letter)) break;
+                k += l;
+            }
             return k;
         }
     }
     // 3. \p{N}
-    if (number(i)) return i + 1;
+    if (f0 & k_number) return i1;
     // 4. ' '?[^\s\p{L}\p{N}]+[\r\n]*
     {
         size_t k = i;
-        if (s.cp[i] == ' ' && i + 1 < n && other(i + 1)) k = i + 1;
-        if (other(k)) {
-            while (k < n && other(k)) ++k;
-            while (k < n && newline(k)) ++k;
+        if (c0 == ' ' && i1 < n && is_other(flags_at(s, i1))) k = i1;
+        if (k != i || is_other(f0)) {
+            while (k < n) {
+                size_t l;
+                uint32_t c;
+                if (!is_other(flags_at(s, k, l, c))) break;
+                k += l;
+            }
+            while (k < n && is_newline(static_cast<unsigned char>(s[k]))) ++k;
             return k;
         }
     }
     // Only whitespace is left: every other character matched one of the above.
-    size_t e = i;
-    while (e < n && space(e)) ++e;
+    size_t e = i, last_newline_end = 0, last_start = i;
+    while (e < n) {
+        size_t l;
+        uint32_t c;
+        if (!(flags_at(s, e, l, c) & k_space)) break;
+        if (is_newline(c)) last_newline_end = e + l;
+        last_start = e;
+        e += l;
+    }
     // 5. \s*[\r\n]+ : the whitespace run up to and including its last \r or \n.
-    for (size_t k = e; k > i; --k)
-        if (newline(k - 1)) return k;
+    if (last_newline_end) return last_newline_end;
     // 6. \s+(?!\S) : the whole run at the end of the text, else all but its last character.
     if (e == n) return e;
-    if (e - i >= 2) return e - 1;
+    if (last_start > i) return last_start;
     // 7. \s+
     return e;
-}
-
-void split_into(std::string_view text, cp_seq& s, std::vector<std::string_view>& out) {
-    decode_seq(text, s);
-    size_t i = 0;
-    while (i < s.cp.size()) {
-        size_t j = split_match(s, i);
-        out.push_back(text.substr(s.offset[i], s.offset[j] - s.offset[i]));
-        i = j;
-    }
 }
 
 // --- BPE ------------------------------------------------------------------------------------------
@@ -254,10 +272,12 @@ void encode_piece(const tokenizer_data& d, std::string_view piece, std::vector<i
     d.cache.emplace(std::move(key), std::move(ids));
 }
 
-void encode_plain(const tokenizer_data& d, std::string_view text, cp_seq& seq, std::vector<int32_t>& out) {
-    std::vector<std::string_view> pieces;
-    split_into(text, seq, pieces);
-    for (std::string_view p : pieces) encode_piece(d, p, out);
+void encode_plain(const tokenizer_data& d, std::string_view text, std::vector<int32_t>& out) {
+    for (size_t i = 0; i < text.size();) {
+        size_t j = split_match(text, i);
+        encode_piece(d, text.substr(i, j - i), out);
+        i = j;
+    }
 }
 
 // --- added tokens ---------------------------------------------------------------------------------
@@ -274,14 +294,21 @@ bool is_space_at(std::string_view s, size_t i, size_t& len) {
 }
 
 // Splits `text` on the added tokens with normalized == want_normalized, leftmost-longest.
-void split_added(const tokenizer_data& d, std::string_view text, bool want_normalized, std::vector<segment>& out) {
+void split_added(const tokenizer_data& d, std::string_view text, bool want_normalized,
+                 std::vector<segment>& out) {
     size_t start = 0;  // start of the pending text segment
     size_t i = 0;
+    const bool* first = d.added_first[want_normalized ? 1 : 0];
     while (i < text.size()) {
+        if (!first[static_cast<unsigned char>(text[i])]) {
+            ++i;
+            continue;
+        }
         const detail::added_token* hit = nullptr;
         for (const auto& a : d.added) {  // longest first
             if (a.normalized != want_normalized) continue;
-            if (a.content.size() <= text.size() - i && std::memcmp(text.data() + i, a.content.data(), a.content.size()) == 0) {
+            if (a.content.size() <= text.size() - i &&
+                std::memcmp(text.data() + i, a.content.data(), a.content.size()) == 0) {
                 hit = &a;
                 break;
             }
@@ -312,6 +339,218 @@ void split_added(const tokenizer_data& d, std::string_view text, bool want_norma
 }
 
 // --- loading ----------------------------------------------------------------------------------------
+
+// model.vocab and model.merges as the streaming parser reads them: the 151k entries of each never become
+// JSON values (the rest of the file does, into a DOM where both fields are left null).
+struct raw_model {
+    bool have_vocab = false, have_merges = false;
+    std::vector<std::pair<std::string, int64_t>> vocab;
+    std::vector<std::pair<std::string, std::string>> merges;  // a string merge has second empty
+    std::vector<uint8_t> merge_is_pair;
+    std::string bad_field, bad_message;  // the first malformed entry
+};
+
+class tokenizer_sax {
+  public:
+    tokenizer_sax(json& root, raw_model& raw) : dom_(root, false), raw_(raw) {}
+    size_t error_position = 0;
+    std::string error_message;
+
+    bool null() {
+        return scalar("null", [&] { return dom_.null(); });
+    }
+    bool boolean(bool v) {
+        return scalar("a boolean", [&] { return dom_.boolean(v); });
+    }
+    bool number_integer(json::number_integer_t v) {
+        if (mode_ == mode::vocab && inner_ == 0) {
+            raw_.vocab.emplace_back(std::move(vkey_), int64_t(v));
+            return true;
+        }
+        return scalar("an integer", [&] { return dom_.number_integer(v); });
+    }
+    bool number_unsigned(json::number_unsigned_t v) {
+        if (mode_ == mode::vocab && inner_ == 0) {
+            raw_.vocab.emplace_back(std::move(vkey_), v > 0x7FFFFFFFFFFFull ? int64_t(-1) : int64_t(v));
+            return true;
+        }
+        return scalar("an integer", [&] { return dom_.number_unsigned(v); });
+    }
+    bool number_float(json::number_float_t v, const json::string_t& t) {
+        return scalar("a number", [&] { return dom_.number_float(v, t); });
+    }
+    bool string(json::string_t& v) {
+        if (mode_ == mode::merges && inner_ == 0) {
+            raw_.merges.emplace_back(std::move(v), std::string());
+            raw_.merge_is_pair.push_back(0);
+            return true;
+        }
+        if (mode_ == mode::merges && inner_ == 1) {
+            pair_.push_back(std::move(v));
+            return true;
+        }
+        return scalar("a string", [&] { return dom_.string(v); });
+    }
+    bool binary(json::binary_t& v) {
+        return scalar("binary", [&] { return dom_.binary(v); });
+    }
+    bool start_object(std::size_t n) {
+        if (mode_ != mode::normal) return nested("an object");
+        if (in_model_ && depth_ == 2 && pending_ == 1) {
+            mode_ = mode::vocab;
+            inner_ = 0;
+            raw_.have_vocab = true;
+            pending_ = 0;
+            return dom_.null();
+        }
+        ++depth_;
+        if (depth_ == 2 && model_key_) in_model_ = true;
+        model_key_ = false;
+        pending_ = 0;
+        return dom_.start_object(n);
+    }
+    bool key(json::string_t& k) {
+        if (mode_ == mode::vocab) {
+            if (inner_ == 0) vkey_ = std::move(k);
+            return true;
+        }
+        if (mode_ == mode::merges) return true;
+        model_key_ = depth_ == 1 && k == "model";
+        pending_ = in_model_ && depth_ == 2 ? (k == "vocab" ? 1 : k == "merges" ? 2 : 0) : 0;
+        return dom_.key(k);
+    }
+    bool end_object() {
+        if (mode_ == mode::vocab) {
+            if (inner_ == 0) {
+                mode_ = mode::normal;
+                return true;
+            }
+            --inner_;
+            return true;
+        }
+        if (mode_ == mode::merges) {
+            --inner_;
+            return true;
+        }
+        if (depth_ == 2 && in_model_) in_model_ = false;
+        --depth_;
+        return dom_.end_object();
+    }
+    bool start_array(std::size_t n) {
+        if (mode_ == mode::merges) {
+            if (inner_ == 0)
+                pair_.clear();
+            else
+                bad("a merge must be a string or a pair of strings");
+            ++inner_;
+            return true;
+        }
+        if (mode_ == mode::vocab) return nested("an array");
+        if (in_model_ && depth_ == 2 && pending_ == 2) {
+            mode_ = mode::merges;
+            inner_ = 0;
+            raw_.have_merges = true;
+            pending_ = 0;
+            return dom_.null();
+        }
+        ++depth_;
+        model_key_ = false;
+        pending_ = 0;
+        return dom_.start_array(n);
+    }
+    bool end_array() {
+        if (mode_ == mode::merges) {
+            if (inner_ == 0) {
+                mode_ = mode::normal;
+                return true;
+            }
+            if (--inner_ == 0) {
+                if (pair_.size() == 2) {
+                    raw_.merges.emplace_back(std::move(pair_[0]), std::move(pair_[1]));
+                    raw_.merge_is_pair.push_back(1);
+                } else {
+                    bad("a merge pair must hold exactly two strings, got " + std::to_string(pair_.size()));
+                    raw_.merges.emplace_back();
+                    raw_.merge_is_pair.push_back(1);
+                }
+            }
+            return true;
+        }
+        if (mode_ == mode::vocab) {
+            --inner_;
+            return true;
+        }
+        --depth_;
+        return dom_.end_array();
+    }
+    template <class Exception>
+    bool parse_error(std::size_t pos, const std::string& last_token, const Exception& ex) {
+        error_position = pos;
+        error_message = ex.what();
+        auto colon = error_message.find(": ");
+        if (colon != std::string::npos && error_message.find("parse error") != std::string::npos)
+            error_message = error_message.substr(colon + 2);
+        if (!last_token.empty() && last_token.size() < 40) error_message += " (near '" + last_token + "')";
+        return false;
+    }
+
+  private:
+    enum class mode { normal, vocab, merges };
+
+    template <class F>
+    bool scalar(const char* what, F&& forward) {
+        if (mode_ == mode::vocab) {
+            if (inner_ == 0)
+                bad_vocab(std::string("a vocabulary id must be an integer in [0, 2^31-1), got ") + what);
+            return true;
+        }
+        if (mode_ == mode::merges) {
+            if (inner_ == 0) {
+                bad(std::string(
+                        "a merge must be a string \"left right\" or a pair [\"left\", \"right\"], got ") +
+                    what);
+                raw_.merges.emplace_back();
+                raw_.merge_is_pair.push_back(0);
+            } else {
+                pair_.push_back({});
+                bad(std::string("a merge pair must hold two strings, got ") + what);
+            }
+            return true;
+        }
+        model_key_ = false;
+        pending_ = 0;
+        return forward();
+    }
+    bool nested(const char* what) {
+        if (mode_ == mode::vocab && inner_ == 0)
+            bad_vocab(std::string("a vocabulary id must be an integer in [0, 2^31-1), got ") + what);
+        else if (mode_ == mode::merges && inner_ == 0)
+            bad(std::string("a merge must be a string or a pair of strings, got ") + what);
+        ++inner_;
+        return true;
+    }
+    void bad_vocab(const std::string& msg) {
+        if (!raw_.bad_field.empty()) return;
+        raw_.bad_field = "model.vocab." + vkey_;
+        raw_.bad_message = msg;
+    }
+    void bad(const std::string& msg) {
+        if (!raw_.bad_field.empty()) return;
+        raw_.bad_field = "model.merges[" + std::to_string(raw_.merges.size()) + "]";
+        raw_.bad_message = msg;
+    }
+
+    nlohmann::detail::json_sax_dom_parser<json> dom_;
+    raw_model& raw_;
+    mode mode_ = mode::normal;
+    int depth_ = 0;           // open containers (outside vocab / merges)
+    bool model_key_ = false;  // the last key at depth 1 was "model"
+    bool in_model_ = false;   // inside the model object (depth 2)
+    int pending_ = 0;         // inside model: 1 after the key "vocab", 2 after "merges"
+    int inner_ = 0;           // nesting inside vocab / merges
+    std::string vkey_;
+    std::vector<std::string> pair_;
+};
 
 status check_type(const json& obj, const char* key, const char* want, const std::string& file,
                   const std::string& path, const char* what) {
@@ -344,15 +583,17 @@ status check_normalizer(const json& root, const std::string& file, bool& nfc) {
         const json& list = n["normalizers"];
         for (size_t k = 0; k < list.size(); ++k) {
             if (!list[k].is_object() || !list[k].contains("type") || list[k]["type"] != "NFC")
-                return tok_error(errc::unsupported, file, "normalizer.normalizers[" + std::to_string(k) + "].type",
+                return tok_error(errc::unsupported, file,
+                                 "normalizer.normalizers[" + std::to_string(k) + "].type",
                                  "normalizer " + json_text_of(list[k]) +
                                      " is not supported: only NFC (or none) is implemented");
             nfc = true;
         }
         return ok();
     }
-    return tok_error(errc::unsupported, file, "normalizer.type",
-                     "normalizer " + json_text_of(n) + " is not supported: only NFC (or none) is implemented");
+    return tok_error(
+        errc::unsupported, file, "normalizer.type",
+        "normalizer " + json_text_of(n) + " is not supported: only NFC (or none) is implemented");
 }
 
 status check_byte_level(const json& p, const std::string& file, const std::string& path) {
@@ -360,19 +601,22 @@ status check_byte_level(const json& p, const std::string& file, const std::strin
         return tok_error(errc::unsupported, file, path + ".add_prefix_space",
                          "ByteLevel with add_prefix_space true is not supported (Qwen2 has false)");
     if (bool_field(p, "use_regex", true))
-        return tok_error(errc::unsupported, file, path + ".use_regex",
-                         "ByteLevel with use_regex true (the GPT-2 split) is not supported: only the Qwen2 Split "
-                         "followed by ByteLevel with use_regex false is implemented");
+        return tok_error(
+            errc::unsupported, file, path + ".use_regex",
+            "ByteLevel with use_regex true (the GPT-2 split) is not supported: only the Qwen2 Split "
+            "followed by ByteLevel with use_regex false is implemented");
     return ok();
 }
 
 status check_pre_tokenizer(const json& root, const std::string& file) {
-    const char* want = "a Sequence of Split (the Qwen2 pattern, behavior Isolated) and ByteLevel (use_regex false)";
+    const char* want =
+        "a Sequence of Split (the Qwen2 pattern, behavior Isolated) and ByteLevel (use_regex false)";
     auto it = root.find("pre_tokenizer");
     if (it == root.end() || !it->is_object())
         return tok_error(errc::unsupported, file, "pre_tokenizer",
-                         std::string("pre_tokenizer ") + (it == root.end() ? "is missing" : json_text_of(*it)) +
-                             ": only " + want + " is implemented");
+                         std::string("pre_tokenizer ") +
+                             (it == root.end() ? "is missing" : json_text_of(*it)) + ": only " + want +
+                             " is implemented");
     const json& p = *it;
     if (auto s = check_type(p, "type", "Sequence", file, "pre_tokenizer", "pre_tokenizer"); !s) return s;
     auto list = p.find("pretokenizers");
@@ -383,22 +627,27 @@ status check_pre_tokenizer(const json& root, const std::string& file) {
     const json& bl = (*list)[1];
     if (!split.is_object() || !bl.is_object())
         return tok_error(errc::wrong_type, file, "pre_tokenizer.pretokenizers", "items must be objects");
-    if (auto s = check_type(split, "type", "Split", file, "pre_tokenizer.pretokenizers[0]", "pre-tokenizer"); !s)
+    if (auto s = check_type(split, "type", "Split", file, "pre_tokenizer.pretokenizers[0]", "pre-tokenizer");
+        !s)
         return s;
-    const json* pat = split.contains("pattern") && split["pattern"].is_object() && split["pattern"].contains("Regex")
-                          ? &split["pattern"]["Regex"]
-                          : nullptr;
+    const json* pat =
+        split.contains("pattern") && split["pattern"].is_object() && split["pattern"].contains("Regex")
+            ? &split["pattern"]["Regex"]
+            : nullptr;
     if (!pat || !pat->is_string() || pat->get<std::string>() != k_qwen2_pattern)
         return tok_error(errc::unsupported, file, "pre_tokenizer.pretokenizers[0].pattern",
-                         "Split pattern " + (split.contains("pattern") ? json_text_of(split["pattern"]) : "(none)") +
+                         "Split pattern " +
+                             (split.contains("pattern") ? json_text_of(split["pattern"]) : "(none)") +
                              " is not implemented: only the Qwen2 pattern is (docs/reasoner.md)");
-    if (auto s = check_type(split, "behavior", "Isolated", file, "pre_tokenizer.pretokenizers[0]", "Split behavior");
+    if (auto s = check_type(split, "behavior", "Isolated", file, "pre_tokenizer.pretokenizers[0]",
+                            "Split behavior");
         !s)
         return s;
     if (bool_field(split, "invert", false))
         return tok_error(errc::unsupported, file, "pre_tokenizer.pretokenizers[0].invert",
                          "Split with invert true is not supported");
-    if (auto s = check_type(bl, "type", "ByteLevel", file, "pre_tokenizer.pretokenizers[1]", "pre-tokenizer"); !s)
+    if (auto s = check_type(bl, "type", "ByteLevel", file, "pre_tokenizer.pretokenizers[1]", "pre-tokenizer");
+        !s)
         return s;
     return check_byte_level(bl, file, "pre_tokenizer.pretokenizers[1]");
 }
@@ -412,48 +661,55 @@ status check_decoder(const json& root, const std::string& file) {
     return check_type(*it, "type", "ByteLevel", file, "decoder", "decoder");
 }
 
-status load_model(const json& root, const std::string& file, tokenizer_data& d) {
+status load_model(const json& root, raw_model& raw, const std::string& file, tokenizer_data& d) {
     auto mit = root.find("model");
     if (mit == root.end() || !mit->is_object())
         return tok_error(errc::missing_field, file, "model", "tokenizer.json has no \"model\" object");
     const json& m = *mit;
     if (auto s = check_type(m, "type", "BPE", file, "model", "model type"); !s) {
-        s.error().message += " (this tokenizer reads byte-level BPE tokenizer.json files, e.g. Qwen2 / Qwen2.5-VL)";
+        s.error().message +=
+            " (this tokenizer reads byte-level BPE tokenizer.json files, e.g. Qwen2 / Qwen2.5-VL)";
         return s;
     }
-    if (auto it = m.find("dropout"); it != m.end() && !it->is_null() && !(it->is_number() && it->get<double>() == 0.0))
-        return tok_error(errc::unsupported, file, "model.dropout", "BPE dropout " + json_text_of(*it) +
-                                                                       " is not supported (use null)");
+    if (auto it = m.find("dropout");
+        it != m.end() && !it->is_null() && !(it->is_number() && it->get<double>() == 0.0))
+        return tok_error(errc::unsupported, file, "model.dropout",
+                         "BPE dropout " + json_text_of(*it) + " is not supported (use null)");
     if (bool_field(m, "byte_fallback", false))
-        return tok_error(errc::unsupported, file, "model.byte_fallback", "byte_fallback true is not supported");
+        return tok_error(errc::unsupported, file, "model.byte_fallback",
+                         "byte_fallback true is not supported");
     for (const char* key : {"continuing_subword_prefix", "end_of_word_suffix"}) {
         auto it = m.find(key);
         if (it != m.end() && !it->is_null() && !(it->is_string() && it->get<std::string>().empty()))
-            return tok_error(errc::unsupported, file, std::string("model.") + key,
-                             std::string(key) + " " + json_text_of(*it) + " is not supported (use \"\" or null)");
+            return tok_error(
+                errc::unsupported, file, std::string("model.") + key,
+                std::string(key) + " " + json_text_of(*it) + " is not supported (use \"\" or null)");
     }
     d.ignore_merges = bool_field(m, "ignore_merges", false);
 
-    auto vit = m.find("vocab");
-    if (vit == m.end() || !vit->is_object())
-        return tok_error(errc::missing_field, file, "model.vocab", "model.vocab must be an object token -> id");
-    d.token_to_id.reserve(vit->size() * 2);
+    if (!raw.bad_field.empty()) return tok_error(errc::wrong_type, file, raw.bad_field, raw.bad_message);
+    if (!raw.have_vocab)
+        return tok_error(errc::missing_field, file, "model.vocab",
+                         "model.vocab must be an object token -> id");
+    d.token_to_id.reserve(raw.vocab.size() * 2);
     int32_t max_id = -1;
-    for (auto it = vit->begin(); it != vit->end(); ++it) {
-        if (!it.value().is_number_integer() || it.value().get<int64_t>() < 0 || it.value().get<int64_t>() > 0x7FFFFFFE)
-            return tok_error(errc::wrong_type, file, "model.vocab." + it.key(),
-                             "a vocabulary id must be an integer in [0, 2^31-1), got " + json_text_of(it.value()));
-        int32_t id = int32_t(it.value().get<int64_t>());
-        d.token_to_id.emplace(it.key(), id);
+    for (auto& [tok, v] : raw.vocab) {
+        if (v < 0 || v > 0x7FFFFFFE)
+            return tok_error(errc::wrong_type, file, "model.vocab." + tok,
+                             "a vocabulary id must be an integer in [0, 2^31-1), got " + std::to_string(v));
+        int32_t id = int32_t(v);
+        d.token_to_id[tok] = id;  // a repeated key keeps its last id, as a JSON object does
         max_id = std::max(max_id, id);
     }
+    raw.vocab.clear();
+    raw.vocab.shrink_to_fit();
     d.id_to_token.assign(size_t(max_id + 1), std::string());
     d.id_kind.assign(size_t(max_id + 1), 0);
     for (const auto& [tok, id] : d.token_to_id) {
         if (d.id_kind[id])
             return tok_error(errc::duplicate_id, file, "model.vocab." + tok,
-                             "id " + std::to_string(id) + " is given to both \"" + d.id_to_token[id] + "\" and \"" +
-                                 tok + "\"");
+                             "id " + std::to_string(id) + " is given to both \"" + d.id_to_token[id] +
+                                 "\" and \"" + tok + "\"");
         d.id_to_token[id] = tok;
         d.id_kind[id] = 1;
     }
@@ -464,40 +720,47 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
         auto it = d.token_to_id.find(sym);
         if (it == d.token_to_id.end())
             return tok_error(errc::missing_field, file, "model.vocab",
-                             "the vocabulary lacks the byte-level symbol \"" + sym + "\" of byte " + std::to_string(b) +
+                             "the vocabulary lacks the byte-level symbol \"" + sym + "\" of byte " +
+                                 std::to_string(b) +
                                  ": a byte-level BPE vocabulary must hold all 256 (GPT-2 bytes_to_unicode)");
         d.byte_id[b] = it->second;
     }
 
-    auto git = m.find("merges");
-    if (git == m.end() || !git->is_array())
+    if (!raw.have_merges)
         return tok_error(errc::missing_field, file, "model.merges", "model.merges must be an array");
-    d.merges.reserve(git->size() * 2);
+    d.merges.reserve(raw.merges.size() * 2);
     std::string a, b;
-    for (size_t k = 0; k < git->size(); ++k) {
-        const json& e = (*git)[k];
+    for (size_t k = 0; k < raw.merges.size(); ++k) {
         const std::string path = "model.merges[" + std::to_string(k) + "]";
-        if (e.is_string()) {
-            const std::string& s = e.get_ref<const std::string&>();
+        const bool pair = raw.merge_is_pair[k];
+        const auto text_of = [&] {
+            return json_text_of(pair ? json::array({raw.merges[k].first, raw.merges[k].second})
+                                     : json(raw.merges[k].first));
+        };
+        if (!pair) {
+            const std::string& s = raw.merges[k].first;
             size_t sp = s.find(' ');
-            if (sp == std::string::npos || sp == 0 || sp + 1 == s.size() || s.find(' ', sp + 1) != std::string::npos)
-                return tok_error(errc::wrong_type, file, path, "a merge string must be \"left right\", got " + json_text_of(e));
+            if (sp == std::string::npos || sp == 0 || sp + 1 == s.size() ||
+                s.find(' ', sp + 1) != std::string::npos)
+                return tok_error(errc::wrong_type, file, path,
+                                 "a merge string must be \"left right\", got " + text_of());
             a.assign(s, 0, sp);
             b.assign(s, sp + 1, std::string::npos);
-        } else if (e.is_array() && e.size() == 2 && e[0].is_string() && e[1].is_string()) {
-            a = e[0].get<std::string>();
-            b = e[1].get<std::string>();
         } else {
-            return tok_error(errc::wrong_type, file, path,
-                             "a merge must be a string \"left right\" or a pair [\"left\", \"right\"], got " + json_text_of(e));
+            a = raw.merges[k].first;
+            b = raw.merges[k].second;
         }
         auto ia = d.token_to_id.find(a), ib = d.token_to_id.find(b), iab = d.token_to_id.find(a + b);
         if (ia == d.token_to_id.end() || ib == d.token_to_id.end() || iab == d.token_to_id.end())
             return tok_error(errc::missing_field, file, path,
-                             "merge " + json_text_of(e) + " names a token the vocabulary lacks (\"" +
-                                 (ia == d.token_to_id.end() ? a : ib == d.token_to_id.end() ? b : a + b) + "\")");
+                             "merge " + text_of() + " names a token the vocabulary lacks (\"" +
+                                 (ia == d.token_to_id.end()   ? a
+                                  : ib == d.token_to_id.end() ? b
+                                                              : a + b) +
+                                 "\")");
         uint64_t key = (uint64_t(uint32_t(ia->second)) << 32) | uint32_t(ib->second);
-        d.merges.emplace(key, detail::merge_info{int32_t(k), iab->second});  // a repeated pair keeps its first rank
+        d.merges.emplace(
+            key, detail::merge_info{int32_t(k), iab->second});  // a repeated pair keeps its first rank
     }
     return ok();
 }
@@ -505,19 +768,25 @@ status load_model(const json& root, const std::string& file, tokenizer_data& d) 
 status load_added(const json& root, const std::string& file, tokenizer_data& d) {
     auto it = root.find("added_tokens");
     if (it == root.end() || it->is_null()) return ok();
-    if (!it->is_array()) return tok_error(errc::wrong_type, file, "added_tokens", "added_tokens must be an array");
+    if (!it->is_array())
+        return tok_error(errc::wrong_type, file, "added_tokens", "added_tokens must be an array");
     for (size_t k = 0; k < it->size(); ++k) {
         const json& e = (*it)[k];
         const std::string path = "added_tokens[" + std::to_string(k) + "]";
-        if (!e.is_object()) return tok_error(errc::wrong_type, file, path, "an added token must be an object");
+        if (!e.is_object())
+            return tok_error(errc::wrong_type, file, path, "an added token must be an object");
         auto idv = e.find("id");
         auto cv = e.find("content");
-        if (idv == e.end() || !idv->is_number_integer() || idv->get<int64_t>() < 0 || idv->get<int64_t>() > 0x7FFFFFFE)
-            return tok_error(errc::missing_field, file, path + ".id", "an added token needs an integer id >= 0");
+        if (idv == e.end() || !idv->is_number_integer() || idv->get<int64_t>() < 0 ||
+            idv->get<int64_t>() > 0x7FFFFFFE)
+            return tok_error(errc::missing_field, file, path + ".id",
+                             "an added token needs an integer id >= 0");
         if (cv == e.end() || !cv->is_string() || cv->get<std::string>().empty())
-            return tok_error(errc::missing_field, file, path + ".content", "an added token needs a non-empty content");
+            return tok_error(errc::missing_field, file, path + ".content",
+                             "an added token needs a non-empty content");
         if (bool_field(e, "single_word", false))
-            return tok_error(errc::unsupported, file, path + ".single_word", "single_word true is not supported");
+            return tok_error(errc::unsupported, file, path + ".single_word",
+                             "single_word true is not supported");
         detail::added_token a;
         a.id = int32_t(idv->get<int64_t>());
         a.content = cv->get<std::string>();
@@ -537,10 +806,13 @@ status load_added(const json& root, const std::string& file, tokenizer_data& d) 
         d.id_to_token[a.id] = a.content;
         d.id_kind[a.id] = a.special ? 3 : 2;
         d.token_to_id[a.content] = a.id;
+        d.added_first[a.normalized ? 1 : 0][static_cast<unsigned char>(a.content[0])] = true;
         d.added.push_back(std::move(a));
     }
     std::stable_sort(d.added.begin(), d.added.end(),
-                     [](const detail::added_token& x, const detail::added_token& y) { return x.content.size() > y.content.size(); });
+                     [](const detail::added_token& x, const detail::added_token& y) {
+                         return x.content.size() > y.content.size();
+                     });
     return ok();
 }
 
@@ -548,13 +820,22 @@ status load_added(const json& root, const std::string& file, tokenizer_data& d) 
 
 result<tokenizer> tokenizer_load(std::string_view json_text, const std::string& file) {
     json root;
-    if (auto s = detail::json_parse(json_text, root); !s) {
-        s.error().file = file;
-        return s.error();
+    raw_model raw;
+    {
+        tokenizer_sax sax(root, raw);
+        if (!json::sax_parse(json_text.begin(), json_text.end(), &sax, nlohmann::detail::input_format_t::json,
+                             true)) {
+            error e = tok_error(errc::parse_error, file, "",
+                                "malformed JSON: " + (sax.error_message.empty() ? std::string("syntax error")
+                                                                                : sax.error_message));
+            e.column = sax.error_position > 0 ? int64_t(sax.error_position) - 1 : 0;
+            return e;
+        }
     }
-    if (!root.is_object()) return tok_error(errc::wrong_type, file, "", "a tokenizer.json must be a JSON object");
+    if (!root.is_object())
+        return tok_error(errc::wrong_type, file, "", "a tokenizer.json must be a JSON object");
     auto d = std::make_shared<tokenizer_data>();
-    if (auto s = load_model(root, file, *d); !s) return s.error();
+    if (auto s = load_model(root, raw, file, *d); !s) return s.error();
     if (auto s = check_normalizer(root, file, d->nfc); !s) return s.error();
     if (auto s = check_pre_tokenizer(root, file); !s) return s.error();
     if (auto s = check_decoder(root, file); !s) return s.error();
@@ -571,7 +852,6 @@ std::vector<int32_t> tokenizer_encode(const tokenizer& t, std::string_view text)
     out.reserve(text.size() / 3 + 4);
     std::vector<segment> raw, normalized;
     split_added(d, text, /*want_normalized=*/false, raw);
-    cp_seq seq;
     for (const segment& s : raw) {
         if (s.id >= 0) {
             out.push_back(s.id);
@@ -581,8 +861,10 @@ std::vector<int32_t> tokenizer_encode(const tokenizer& t, std::string_view text)
         normalized.clear();
         split_added(d, norm, /*want_normalized=*/true, normalized);
         for (const segment& n : normalized) {
-            if (n.id >= 0) out.push_back(n.id);
-            else encode_plain(d, n.text, seq, out);
+            if (n.id >= 0)
+                out.push_back(n.id);
+            else
+                encode_plain(d, n.text, out);
         }
     }
     return out;
@@ -641,13 +923,20 @@ size_t tokenizer_vocab_size(const tokenizer& t) {
 
 std::vector<std::string_view> tokenizer_split_qwen2(std::string_view text) {
     std::vector<std::string_view> out;
-    cp_seq seq;
-    split_into(text, seq, out);
+    for (size_t i = 0; i < text.size();) {
+        size_t j = split_match(text, i);
+        out.push_back(text.substr(i, j - i));
+        i = j;
+    }
     return out;
 }
 
-std::string tokenizer_nfc(std::string_view text) { return detail::unicode_nfc(text); }
+std::string tokenizer_nfc(std::string_view text) {
+    return detail::unicode_nfc(text);
+}
 
-const char* tokenizer_unicode_version() { return detail::k_unicode_version; }
+const char* tokenizer_unicode_version() {
+    return detail::k_unicode_version;
+}
 
 }  // namespace aff

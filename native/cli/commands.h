@@ -23,5 +23,6 @@ void rewrite_register(CLI::App& app, int& exit_code);  // net/rewrite_cmd.cpp
 void engine_register(CLI::App& app, int& exit_code);   // net/engine_cmd.cpp
 void model_register(CLI::App& app, int& exit_code);    // cli/model_cmd.cpp
 void preprocess_register(CLI::App& app, int& exit_code);  // cli/preprocess_cmd.cpp (Qwen2.5-VL image processor)
+void tokenize_register(CLI::App& app, int& exit_code);  // cli/tokenize_cmd.cpp
 
 }  // namespace aff::cli

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
     aff::cli::stats_register(app, exit_code);
     aff::cli::model_register(app, exit_code);
     aff::cli::preprocess_register(app, exit_code);
+    aff::cli::tokenize_register(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
