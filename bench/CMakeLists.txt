@@ -51,3 +51,11 @@ endif()
 # runs it against tests/native/openai_server.py).
 add_executable(bench_net bench_net.cpp)
 target_link_libraries(bench_net PRIVATE aff_net)
+
+# The Qwen2.5-VL image processor (aff/image_processor.h) per image; bench_image_processor.py times the
+# NumPy + Pillow transcription of transformers' processor on the same cases.
+add_executable(bench_image_processor bench_image_processor.cpp)
+target_link_libraries(bench_image_processor PRIVATE aff_engine)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(bench_image_processor PRIVATE -Wall -Wextra)
+endif()

@@ -1,5 +1,6 @@
 #include "aff/image_processor.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -101,8 +102,16 @@ result<qwen_image_config> qwen_image_config_parse(std::string_view text, const s
     json j;
     status ps = detail::json_parse(text, j);
     if (!ps) {
+        // A byte offset into a multi-line file: report it as line:column.
         error e = ps.error();
         e.file = file;
+        if (e.column >= 0 && e.line == 0) {
+            const size_t at = std::min(size_t(e.column), text.size());
+            const size_t nl = text.substr(0, at).rfind('\n');
+            e.line = 1;
+            for (size_t i = 0; i < at; ++i) e.line += text[i] == '\n';
+            e.column = nl == std::string_view::npos ? int64_t(at) : int64_t(at - nl - 1);
+        }
         return e;
     }
     if (!j.is_object())

@@ -125,6 +125,7 @@ TEST(config_errors_name_file_and_field) {
     }
     auto j = aff::qwen_image_config_parse("{\"min_pixels\": 3136,\n \"max_pixels\": }", "x.json");
     CHECK(!j.has_value() && j.error().code == aff::errc::parse_error && j.error().file == "x.json");
+    if (!j.has_value()) CHECK_EQ(j.error().line, int64_t(2));  // the '}' on line 2
     CHECK(!aff::qwen_image_config_parse("[1, 2]", "x.json").has_value());
 }
 
