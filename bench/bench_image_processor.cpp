@@ -1,10 +1,11 @@
 // bench_image_processor - the Qwen2.5-VL image processor's time per image (aff/image_processor.h), the
-// resize alone (aff/resample.h) and the rest (rescale, normalise, flatten), on deterministic noise images.
+// resize alone (aff/resample.h) and the rest (rescale, normalise, flatten), on deterministic noise images;
+// process CPU time, best and median of R reps after a warm-up.
 // Figures only (bench/README.md); the NumPy + Pillow transcription is timed by bench_image_processor.py.
 //
 //   build/bin/bench_image_processor [--reps R]
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstring>
 #include <vector>
@@ -32,9 +33,10 @@ std::pair<double, double> time_ms(int reps, F&& f) {
     f();  // warm-up
     std::vector<double> t;
     for (int r = 0; r < reps; ++r) {
-        auto t0 = std::chrono::steady_clock::now();
+        // Process CPU time (one thread): on a shared, loaded machine wall time mostly measures the others.
+        const std::clock_t c0 = std::clock();
         f();
-        t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+        t.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
     }
     std::sort(t.begin(), t.end());
     return {t.front(), t[t.size() / 2]};
@@ -57,7 +59,7 @@ int main(int argc, char** argv) {
         {"4000x3000 -> 4004x2996 (7B config)", 4000, 3000, 12845056},
         {"4000x3000 -> max_pixels 1003520", 4000, 3000, 1003520},
     };
-    std::printf("bench_image_processor: best / median of %d reps, one thread, ms per image\n", reps);
+    std::printf("bench_image_processor: best / median of %d reps, one thread, CPU ms per image\n", reps);
     std::printf("%-38s %12s %12s %12s %10s\n", "case", "resize", "preprocess", "(median)", "patches");
     for (const bench_case& c : cases) {
         aff::qwen_image_config cfg;

@@ -1,5 +1,5 @@
 """The NumPy + Pillow transcription of transformers' Qwen2VLImageProcessor (tests/native/qwen_processor_ref.py)
-timed on the same cases as bench_image_processor.cpp: best / median of R reps, ms per image. Debian's
+timed on the same cases as bench_image_processor.cpp: best / median of R reps, process CPU ms per image. Debian's
 python3 with python3-numpy and python3-pil. Figures only.
 
   /usr/bin/python3 bench/bench_image_processor.py [--reps R]
@@ -19,7 +19,7 @@ CASES = [("840x840 (unchanged, 7B config)", 840, 840, 12845056),
          ("1000x750 -> 1008x756 (7B config)", 1000, 750, 12845056),
          ("4000x3000 -> 4004x2996 (7B config)", 4000, 3000, 12845056),
          ("4000x3000 -> max_pixels 1003520", 4000, 3000, 1003520)]
-print(f"bench_image_processor.py (NumPy {np.__version__}, Pillow {Image.__version__}): best / median of {reps} reps, ms")
+print(f"bench_image_processor.py (NumPy {np.__version__}, Pillow {Image.__version__}): best / median of {reps} reps, CPU ms")
 print(f"{'case':38s} {'resize':>12s} {'preprocess':>12s} {'(median)':>12s} {'patches':>10s}")
 rng = np.random.RandomState(7)
 for name, w, h, max_pixels in CASES:
@@ -31,9 +31,9 @@ for name, w, h, max_pixels in CASES:
         fn()
         t = []
         for _ in range(reps):
-            t0 = time.perf_counter()
+            t0 = time.process_time()  # CPU time, as the C++ side (numpy and Pillow run one thread here)
             fn()
-            t.append((time.perf_counter() - t0) * 1000)
+            t.append((time.process_time() - t0) * 1000)
         t.sort()
         return t[0], t[len(t) // 2]
 
