@@ -149,7 +149,8 @@ TEST(value_table_matches_numpy_bits) {
     CHECK_EQ(bits(r[1]), 0x3b808081u);
     CHECK_EQ(bits(r[255]), 0x3f800000u);
     cfg.do_rescale = false;
-    CHECK_EQ(aff::qwen_image_value_table(cfg)[200], 200.0f);
+    const std::vector<float> raw = aff::qwen_image_value_table(cfg);
+    CHECK_EQ(raw[200], 200.0f);
 }
 
 TEST(flatten_order_rows_t_hblock_wblock_hin_win_cols_c_t_py_px) {
