@@ -1,6 +1,8 @@
 // Tests of resample.h on hand-computed vectors (Pillow's algorithm worked by hand: filter weights,
 // normalisation, 22-bit fixed point, clip8). Pixel-exact equality with Pillow itself on real images of
-// many sizes: tests/native/test_resample_pil.py.
+// many sizes: tests/native/test_resample_pil.py; here also digests of Pillow's output for every filter.
+#include <cstdio>
+
 #include "aff/resample.h"
 #include "check.h"
 
@@ -104,6 +106,58 @@ TEST(filter_names_and_numbers) {
     auto bad = aff::resample_filter_from_name("cubic");
     CHECK(!bad.has_value() && bad.error().message.find("bicubic") != std::string::npos);
     CHECK_EQ(std::string(aff::resample_filter_name(aff::resample_filter::box)), std::string("box"));
+}
+
+TEST(pillow_digests_every_filter) {
+    // FNV-1a 64 digests of Pillow 9.4's Image.resize output on an LCG image, written by
+    // tests/engine/gen_resample_digests.py (Pillow is the reference; the image and the hash are
+    // recomputed here). Runs natively and under wasm: HAMMING / LANCZOS use sin/cos of the host's libm.
+    struct digest_case {
+        int w, h, tw, th;
+        aff::resample_filter f;
+        uint64_t digest;
+    };
+    const digest_case cases[] = {
+    {97, 61, 40, 50, aff::resample_filter::nearest, 0x7d7b166c03a03cafull},
+    {97, 61, 40, 50, aff::resample_filter::box, 0x623cef1f113218f5ull},
+    {97, 61, 40, 50, aff::resample_filter::bilinear, 0xf2c28a220e9e0992ull},
+    {97, 61, 40, 50, aff::resample_filter::hamming, 0xbf2f8ffc8d2c1d18ull},
+    {97, 61, 40, 50, aff::resample_filter::bicubic, 0x644325299615c737ull},
+    {97, 61, 40, 50, aff::resample_filter::lanczos, 0xe741852eee909048ull},
+    {40, 50, 97, 61, aff::resample_filter::nearest, 0xe7fbdf3dd712a382ull},
+    {40, 50, 97, 61, aff::resample_filter::box, 0x1b6bfe03d271f1a9ull},
+    {40, 50, 97, 61, aff::resample_filter::bilinear, 0x81f3718c33a6b8c2ull},
+    {40, 50, 97, 61, aff::resample_filter::hamming, 0x631d1048d90f7f1eull},
+    {40, 50, 97, 61, aff::resample_filter::bicubic, 0xf99c417dcee3cdd2ull},
+    {40, 50, 97, 61, aff::resample_filter::lanczos, 0x29fd770571bbde8aull},
+    {300, 7, 13, 29, aff::resample_filter::nearest, 0x40c92e72e5e600e2ull},
+    {300, 7, 13, 29, aff::resample_filter::box, 0x37a32fb9c039bdf4ull},
+    {300, 7, 13, 29, aff::resample_filter::bilinear, 0xe799c863d99f1d13ull},
+    {300, 7, 13, 29, aff::resample_filter::hamming, 0x754623fa6ed94775ull},
+    {300, 7, 13, 29, aff::resample_filter::bicubic, 0x41dff3d2313ecd92ull},
+    {300, 7, 13, 29, aff::resample_filter::lanczos, 0x58bd1c3300bf741dull},
+    };
+    for (const digest_case& c : cases) {
+        aff::rgb_image im;
+        im.width = c.w;
+        im.height = c.h;
+        im.pixels.resize(size_t(c.w) * size_t(c.h) * 3);
+        uint32_t s = 7;
+        for (uint8_t& p : im.pixels) {
+            s = s * 1664525u + 1013904223u;
+            p = uint8_t(s >> 24);
+        }
+        aff::rgb_image r = aff::rgb_resize_pil(im, {c.tw, c.th}, c.f);
+        uint64_t h = 0xcbf29ce484222325ull;
+        for (uint8_t b : r.pixels) {
+            h ^= b;
+            h *= 0x100000001b3ull;
+        }
+        if (h != c.digest)
+            std::printf("  %dx%d -> %dx%d %s: digest %016llx, Pillow %016llx\n", c.w, c.h, c.tw, c.th,
+                        aff::resample_filter_name(c.f), (unsigned long long)h, (unsigned long long)c.digest);
+        CHECK(h == c.digest);
+    }
 }
 
 AFF_TEST_MAIN()

@@ -25,7 +25,8 @@
 //  - Same size: a copy (Pillow returns a copy). Empty input or target: an empty result.
 //  - BILINEAR and BICUBIC use + - * / only and are bit-identical on every IEEE-754 host (the file is
 //    compiled without floating-point contraction); HAMMING and LANCZOS call sin/cos, whose last bit
-//    may differ between C libraries (native vs wasm), which can move a weight by one unit in 2^22.
+//    could differ between C libraries and move a weight by one unit in 2^22 (glibc and emscripten
+//    3.1.6's libm both match Pillow on the test digests).
 #pragma once
 
 #include <cstdint>
