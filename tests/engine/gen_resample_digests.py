@@ -26,10 +26,11 @@ def fnv1a64(data):
     return h
 
 
-FILTERS = [("nearest", Image.NEAREST), ("box", Image.BOX), ("bilinear", Image.BILINEAR),
-           ("hamming", Image.HAMMING), ("bicubic", Image.BICUBIC), ("lanczos", Image.LANCZOS)]
-for (w, h), (tw, th) in [((97, 61), (40, 50)), ((40, 50), (97, 61)), ((300, 7), (13, 29))]:
-    src = lcg_image(w, h)
-    for name, f in FILTERS:
-        d = fnv1a64(np.asarray(src.resize((tw, th), f)).tobytes())
-        print(f"    {{{w}, {h}, {tw}, {th}, aff::resample_filter::{name}, 0x{d:016x}ull}},")
+if __name__ == "__main__":
+    FILTERS = [("nearest", Image.NEAREST), ("box", Image.BOX), ("bilinear", Image.BILINEAR),
+               ("hamming", Image.HAMMING), ("bicubic", Image.BICUBIC), ("lanczos", Image.LANCZOS)]
+    for (w, h), (tw, th) in [((97, 61), (40, 50)), ((40, 50), (97, 61)), ((300, 7), (13, 29))]:
+        src = lcg_image(w, h)
+        for name, f in FILTERS:
+            d = fnv1a64(np.asarray(src.resize((tw, th), f)).tobytes())
+            print(f"    {{{w}, {h}, {tw}, {th}, aff::resample_filter::{name}, 0x{d:016x}ull}},")

@@ -2,7 +2,9 @@
 // reader (spellings, precedence, errors naming file and field), the rescale/normalise table against
 // float32 bits numpy computed, and the patch flattening order against hand-derived positions.
 // (Bit-exact equality with the NumPy + PIL transcription on real images: tests/native/test_image_processor.py.)
+#include <cstdio>
 #include <cstring>
+#include <string>
 
 #include "aff/image_processor.h"
 #include "check.h"
@@ -224,6 +226,57 @@ TEST(uniform_image_resized_stays_uniform) {
     bool uniform = true;
     for (float v : pv->data) uniform &= v == float(77.0 * (1.0 / 255.0));
     CHECK(uniform);
+}
+
+TEST(pixel_values_digests_match_the_numpy_transcription) {
+    // FNV-1a 64 of the float32 pixel_values that tests/native/qwen_processor_ref.py (NumPy + Pillow,
+    // transcribing transformers' Qwen2VLImageProcessor) computes on an LCG image, written by
+    // tests/engine/gen_image_processor_digests.py; recomputed here natively and under wasm.
+    struct digest_case {
+        int w, h;
+        const char* config;
+        int rw, rh, gh, gw;
+        uint64_t digest;
+    };
+    const digest_case cases[] = {
+    {97, 61, "defaults", 84, 56, 4, 6, 0x2ee63ed70014a6d9ull},
+    {30, 40, "hub_7b", 56, 84, 6, 4, 0xa4f7a24f7c4a911dull},
+    {333, 210, "small_bilinear", 224, 140, 10, 16, 0xbde5e0ca6b3f17c9ull},
+    };
+    for (const digest_case& c : cases) {
+        aff::qwen_image_config cfg;
+        if (std::string(c.config) == "hub_7b") {
+            cfg.min_pixels = 3136;
+            cfg.max_pixels = 12845056;
+        } else if (std::string(c.config) == "small_bilinear") {
+            cfg.min_pixels = 3136;
+            cfg.max_pixels = 40000;
+            cfg.resample = aff::resample_filter::bilinear;
+        }
+        aff::rgb_image im = solid(c.w, c.h, 0);
+        uint32_t s = 7;
+        for (uint8_t& p : im.pixels) {
+            s = s * 1664525u + 1013904223u;
+            p = uint8_t(s >> 24);
+        }
+        auto pv = aff::qwen_image_preprocess(im, cfg);
+        CHECK(pv.has_value());
+        if (!pv) continue;
+        CHECK(pv->resized == (aff::extent{c.rw, c.rh}));
+        CHECK(pv->grid_h == c.gh && pv->grid_w == c.gw);
+        uint64_t h = 0xcbf29ce484222325ull;
+        for (float f : pv->data) {
+            const uint32_t b = bits(f);
+            for (int k = 0; k < 4; ++k) {  // little-endian bytes, as numpy's '<f4'
+                h ^= (b >> (8 * k)) & 0xffu;
+                h *= 0x100000001b3ull;
+            }
+        }
+        if (h != c.digest)
+            std::printf("  %dx%d %s: digest %016llx, reference %016llx\n", c.w, c.h, c.config,
+                        (unsigned long long)h, (unsigned long long)c.digest);
+        CHECK(h == c.digest);
+    }
 }
 
 AFF_TEST_MAIN()
