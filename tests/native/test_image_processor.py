@@ -147,6 +147,18 @@ def model_folder_and_resized_png():
     assert np.array_equal(np.asarray(Image.open(path("resized.png"))), want)
 
 
+@case
+def grey_and_palette_inputs():
+    # Mode L and P PNGs: transformers converts them with PIL's convert("RGB"); our decoder expands them
+    # the same way (grey replicated, palette looked up), so the values still agree bit for bit.
+    a = rng.randint(0, 256, size=(90, 130), dtype=np.uint8)
+    Image.fromarray(a, "L").save(path("grey.png"))
+    check_equal(path("grey.png"), "qwen25vl_7b", (140, 84))
+    Image.fromarray(rng.randint(0, 256, size=(90, 130, 3), dtype=np.uint8), "RGB").quantize(64).save(path("pal.png"))
+    assert Image.open(path("pal.png")).mode == "P"
+    check_equal(path("pal.png"), "qwen25vl_7b", (140, 84))
+
+
 def expect_error(args, *needles):
     p = run(*args)
     assert p.returncode == 1, f"exit {p.returncode}: {p.stdout} {p.stderr}"
