@@ -5,9 +5,9 @@
 //
 //   build/bin/bench_image_processor [--reps R]
 #include <algorithm>
-#include <ctime>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <vector>
 
 #include "aff/image_processor.h"
@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
         const bool same = to->width == c.w && to->height == c.h;
         char resize_ms[32] = "-";
         if (!same) std::snprintf(resize_ms, sizeof resize_ms, "%.2f", rz.first);
-        std::printf("%-38s %12s %12.2f %12.2f %10lld\n", c.name, resize_ms, pp.first, pp.second, (long long)rows);
+        std::printf("%-38s %12s %12.2f %12.2f %10lld\n", c.name, resize_ms, pp.first, pp.second,
+                    (long long)rows);
         if (sink == 0 && !same) return 1;
     }
     return 0;

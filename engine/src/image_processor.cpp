@@ -30,8 +30,8 @@ status read_bool(const json& j, const char* key, const std::string& file, bool& 
 }
 
 // An integer (or an integral float, as some files write 12845056.0); absent or null keeps `out`.
-status read_int64(const json& j, const char* key, const std::string& file, const std::string& field, int64_t& out,
-                  bool& present) {
+status read_int64(const json& j, const char* key, const std::string& file, const std::string& field,
+                  int64_t& out, bool& present) {
     present = false;
     auto it = j.find(key);
     if (it == j.end() || it->is_null()) return ok();
@@ -41,8 +41,9 @@ status read_int64(const json& j, const char* key, const std::string& file, const
                it->get<double>() == std::floor(it->get<double>()) && std::fabs(it->get<double>()) < 9e15) {
         out = int64_t(it->get<double>());
     } else {
-        return config_error(errc::wrong_type, file, field,
-                            std::string("must be an integer, got ") + detail::type_name(*it) + " " + it->dump());
+        return config_error(
+            errc::wrong_type, file, field,
+            std::string("must be an integer, got ") + detail::type_name(*it) + " " + it->dump());
     }
     present = true;
     return ok();
@@ -71,9 +72,9 @@ status read_channels(const json& j, const char* key, const std::string& file, st
         v.fill(it->get<double>());
     } else if (it->is_array()) {
         if (it->size() != 3)
-            return config_error(errc::invalid_argument, file, key,
-                                "needs 3 values (one per RGB channel) or one number, got " +
-                                    std::to_string(it->size()));
+            return config_error(
+                errc::invalid_argument, file, key,
+                "needs 3 values (one per RGB channel) or one number, got " + std::to_string(it->size()));
         for (size_t i = 0; i < 3; ++i) {
             const json& e = (*it)[i];
             if (!e.is_number())
@@ -82,15 +83,16 @@ status read_channels(const json& j, const char* key, const std::string& file, st
             v[i] = e.get<double>();
         }
     } else {
-        return config_error(errc::wrong_type, file, key,
-                            std::string("must be a number or a list of 3 numbers, got ") + detail::type_name(*it));
+        return config_error(
+            errc::wrong_type, file, key,
+            std::string("must be a number or a list of 3 numbers, got ") + detail::type_name(*it));
     }
     for (size_t i = 0; i < 3; ++i) {
         const std::string field = it->is_array() ? detail::index_path(key, i) : std::string(key);
-        if (!std::isfinite(v[i]))
-            return config_error(errc::invalid_argument, file, field, "must be finite");
+        if (!std::isfinite(v[i])) return config_error(errc::invalid_argument, file, field, "must be finite");
         if (nonzero && float(v[i]) == 0.0f)
-            return config_error(errc::invalid_argument, file, field, "must not be 0 (it divides the pixel values)");
+            return config_error(errc::invalid_argument, file, field,
+                                "must not be 0 (it divides the pixel values)");
     }
     out = v;
     return ok();
@@ -115,9 +117,9 @@ result<qwen_image_config> qwen_image_config_parse(std::string_view text, const s
         return e;
     }
     if (!j.is_object())
-        return config_error(errc::wrong_type, file, "",
-                            std::string("preprocessor_config.json must hold a JSON object, got ") +
-                                detail::type_name(j));
+        return config_error(
+            errc::wrong_type, file, "",
+            std::string("preprocessor_config.json must hold a JSON object, got ") + detail::type_name(j));
     qwen_image_config c;
     for (auto [key, ptr] : {std::pair<const char*, bool*>{"do_resize", &c.do_resize},
                             {"do_rescale", &c.do_rescale},
@@ -136,8 +138,9 @@ result<qwen_image_config> qwen_image_config_parse(std::string_view text, const s
     }
     if (auto it = j.find("resample"); it != j.end() && !it->is_null()) {
         if (!it->is_number_integer())
-            return config_error(errc::wrong_type, file, "resample",
-                                std::string("must be Pillow's filter number (0..5), got ") + detail::type_name(*it));
+            return config_error(
+                errc::wrong_type, file, "resample",
+                std::string("must be Pillow's filter number (0..5), got ") + detail::type_name(*it));
         result<resample_filter> f = resample_filter_from_pil(it->get<int>());
         if (!f) return config_error(errc::invalid_argument, file, "resample", f.error().message);
         c.resample = *f;
@@ -208,7 +211,8 @@ result<extent> qwen_smart_resize(int height, int width, int factor, int64_t min_
     if (aspect > 200)
         return make_error(errc::invalid_argument,
                           "absolute aspect ratio must be smaller than 200, got " + std::to_string(aspect) +
-                              " (" + std::to_string(width) + "x" + std::to_string(height) + "; crop the image)",
+                              " (" + std::to_string(width) + "x" + std::to_string(height) +
+                              "; crop the image)",
                           "image");
     double h_bar = std::nearbyint(h / f) * f;
     double w_bar = std::nearbyint(w / f) * f;
@@ -223,9 +227,10 @@ result<extent> qwen_smart_resize(int height, int width, int factor, int64_t min_
     }
     if (h_bar < f || w_bar < f || h_bar > 1e9 || w_bar > 1e9)
         return make_error(errc::invalid_argument,
-                          "smart_resize of " + std::to_string(width) + "x" + std::to_string(height) + " gives " +
-                              std::to_string(int64_t(w_bar)) + "x" + std::to_string(int64_t(h_bar)) +
-                              ", which has a side below the factor " + std::to_string(factor) +
+                          "smart_resize of " + std::to_string(width) + "x" + std::to_string(height) +
+                              " gives " + std::to_string(int64_t(w_bar)) + "x" +
+                              std::to_string(int64_t(h_bar)) + ", which has a side below the factor " +
+                              std::to_string(factor) +
                               " or is too large; raise max_pixels or change the aspect ratio",
                           "size");
     return extent{int(w_bar), int(h_bar)};
@@ -257,7 +262,8 @@ std::vector<float> qwen_image_value_table(const qwen_image_config& cfg) {
 result<qwen_pixel_values> qwen_image_preprocess(const rgb_image& img, const qwen_image_config& cfg) {
     if (img.width <= 0 || img.height <= 0 || img.pixels.size() != size_t(img.width) * size_t(img.height) * 3)
         return make_error(errc::invalid_argument,
-                          "the image is empty or its pixel buffer does not hold width*height*3 bytes", "image");
+                          "the image is empty or its pixel buffer does not hold width*height*3 bytes",
+                          "image");
     const int factor = cfg.factor();
     extent target{img.width, img.height};
     if (cfg.do_resize) {
@@ -304,7 +310,8 @@ result<qwen_pixel_values> qwen_image_preprocess(const rgb_image& img, const qwen
                         const float* lut = table.data() + size_t(c) * 256;
                         float* frame0 = out;
                         for (int py = 0; py < P; ++py) {
-                            const uint8_t* row = px + (size_t(y0 + py) * size_t(W) + size_t(x0)) * 3 + size_t(c);
+                            const uint8_t* row =
+                                px + (size_t(y0 + py) * size_t(W) + size_t(x0)) * 3 + size_t(c);
                             for (int x = 0; x < P; ++x) *out++ = lut[row[size_t(x) * 3]];
                         }
                         for (int t = 1; t < T; ++t) {

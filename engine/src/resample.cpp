@@ -15,7 +15,9 @@ namespace {
 constexpr int k_precision_bits = 32 - 8 - 2;
 constexpr double k_pi = 3.14159265358979323846;  // M_PI
 
-double filter_box(double x) { return (x > -0.5 && x <= 0.5) ? 1.0 : 0.0; }
+double filter_box(double x) {
+    return (x > -0.5 && x <= 0.5) ? 1.0 : 0.0;
+}
 
 double filter_bilinear(double x) {
     if (x < 0.0) x = -x;
@@ -157,7 +159,8 @@ void pass_vertical(const uint8_t* src, size_t row_bytes, int oh, const axis_taps
     }
 }
 
-void horizontal(const uint8_t* src, int iw, int rows, int ow, int channels, const axis_taps& t, uint8_t* dst) {
+void horizontal(const uint8_t* src, int iw, int rows, int ow, int channels, const axis_taps& t,
+                uint8_t* dst) {
     switch (channels) {
         case 1:
             return pass_horizontal<1>(src, iw, rows, ow, t, dst);
@@ -191,8 +194,8 @@ std::vector<uint8_t> resize_nearest(const uint8_t* px, int iw, int ih, int chann
             uint8_t* dst = out.data() + size_t(y) * size_t(ow) * size_t(channels);
             for (int x = 0; x < ow; ++x)
                 if (xin[size_t(x)] >= 0)
-                    std::memcpy(dst + size_t(x) * size_t(channels), row + size_t(xin[size_t(x)]) * size_t(channels),
-                                size_t(channels));
+                    std::memcpy(dst + size_t(x) * size_t(channels),
+                                row + size_t(xin[size_t(x)]) * size_t(channels), size_t(channels));
         }
         yo += ay;
     }
@@ -221,10 +224,11 @@ const char* resample_filter_name(resample_filter f) {
 
 result<resample_filter> resample_filter_from_pil(int value) {
     if (value < 0 || value > 5)
-        return make_error(errc::invalid_argument,
-                          "resample filter " + std::to_string(value) +
-                              " is not one of Pillow's: 0 nearest, 1 lanczos, 2 bilinear, 3 bicubic, 4 box, 5 hamming",
-                          "resample");
+        return make_error(
+            errc::invalid_argument,
+            "resample filter " + std::to_string(value) +
+                " is not one of Pillow's: 0 nearest, 1 lanczos, 2 bilinear, 3 bicubic, 4 box, 5 hamming",
+            "resample");
     return resample_filter(value);
 }
 
@@ -240,7 +244,8 @@ result<resample_filter> resample_filter_from_name(std::string_view name) {
 
 std::vector<uint8_t> resample_u8(const uint8_t* pixels, int width, int height, int channels, extent to,
                                  resample_filter filter) {
-    if (!pixels || width <= 0 || height <= 0 || to.width <= 0 || to.height <= 0 || channels < 1 || channels > 4)
+    if (!pixels || width <= 0 || height <= 0 || to.width <= 0 || to.height <= 0 || channels < 1 ||
+        channels > 4)
         return {};
     const size_t in_bytes = size_t(width) * size_t(height) * size_t(channels);
     if (width == to.width && height == to.height) return std::vector<uint8_t>(pixels, pixels + in_bytes);

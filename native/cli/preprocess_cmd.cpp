@@ -17,14 +17,17 @@ namespace aff::cli {
 void preprocess_register(CLI::App& app, int& exit_code) {
     auto rq = std::make_shared<native::preprocess_request>();
     auto as_json = std::make_shared<bool>(false);
-    CLI::App* c = app.add_subcommand(
-        "preprocess", "Qwen2.5-VL image processor: an image -> pixel_values (.npy) and image_grid_thw, as transformers computes them");
+    CLI::App* c = app.add_subcommand("preprocess",
+                                     "Qwen2.5-VL image processor: an image -> pixel_values (.npy) and "
+                                     "image_grid_thw, as transformers computes them");
     c->add_option("--image", rq->image, "Image file (PNG, JPEG, BMP, ...)")->required();
-    c->add_option("--config", rq->config, "preprocessor_config.json (default: Qwen2VLImageProcessor's defaults)");
+    c->add_option("--config", rq->config,
+                  "preprocessor_config.json (default: Qwen2VLImageProcessor's defaults)");
     c->add_option("--model", rq->model_dir, "Model folder holding preprocessor_config.json");
     c->add_option("--out", rq->out, "Write pixel_values as float32 .npy [patches, 3*T*P*P]");
     c->add_option("--grid-out", rq->grid_out, "Write image_grid_thw as int64 .npy [1, 3]");
-    c->add_option("--resized-out", rq->resized_out, "Write the resized image (before rescale/normalise) as PNG");
+    c->add_option("--resized-out", rq->resized_out,
+                  "Write the resized image (before rescale/normalise) as PNG");
     c->add_flag("--json", *as_json, "Print one JSON object");
     c->callback([rq, as_json, &exit_code] {
         result<native::preprocess_result> r = native::preprocess_run(*rq);
@@ -38,13 +41,17 @@ void preprocess_register(CLI::App& app, int& exit_code) {
         if (*as_json) {
             nlohmann::ordered_json j;
             j["image"] = rq->image;
-            j["config"] = r->config_file.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(r->config_file);
+            j["config"] = r->config_file.empty() ? nlohmann::ordered_json(nullptr)
+                                                 : nlohmann::ordered_json(r->config_file);
             j["original"] = {{"width", pv.original.width}, {"height", pv.original.height}};
             j["resized"] = {{"width", pv.resized.width}, {"height", pv.resized.height}};
             j["resample"] = resample_filter_name(cfg.resample);
             j["image_grid_thw"] = {pv.grid_t, pv.grid_h, pv.grid_w};
-            j["pixel_values"] = {{"rows", pv.rows}, {"cols", pv.cols}, {"dtype", "float32"},
-                                 {"file", rq->out.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(rq->out)}};
+            j["pixel_values"] = {{"rows", pv.rows},
+                                 {"cols", pv.cols},
+                                 {"dtype", "float32"},
+                                 {"file", rq->out.empty() ? nlohmann::ordered_json(nullptr)
+                                                          : nlohmann::ordered_json(rq->out)}};
             j["tokens"] = pv.tokens();
             j["min_pixels"] = cfg.min_pixels;
             j["max_pixels"] = cfg.max_pixels;

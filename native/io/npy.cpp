@@ -1,11 +1,11 @@
 #include "io/npy.h"
 
+#include <fcntl.h>
+#include <unistd.h>
 #include <bit>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
-#include <fcntl.h>
-#include <unistd.h>
 
 namespace aff::native {
 
@@ -46,7 +46,8 @@ status write_npy(const std::string& path, const char* descr, const void* data, s
                  const std::vector<int64_t>& shape) {
     int64_t n = 0;
     if (!shape_count(shape, n) || (n > 0 && data == nullptr))
-        return npy_error(errc::invalid_argument, path, "npy: the shape has a negative or too large dimension");
+        return npy_error(errc::invalid_argument, path,
+                         "npy: the shape has a negative or too large dimension");
     const std::string header = npy_header(descr, shape);
     const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
     int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
@@ -65,8 +66,9 @@ status write_npy(const std::string& path, const char* descr, const void* data, s
         return e;
     }
     if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-        error e = npy_error(errc::io_error, path,
-                            std::string("cannot rename the temporary file into place: ") + std::strerror(errno));
+        error e =
+            npy_error(errc::io_error, path,
+                      std::string("cannot rename the temporary file into place: ") + std::strerror(errno));
         ::unlink(tmp.c_str());
         return e;
     }
@@ -120,7 +122,9 @@ int64_t npy_array::count() const {
 
 result<npy_array> npy_read(const std::string& path) {
     FILE* f = std::fopen(path.c_str(), "rb");
-    if (!f) return npy_error(errc::io_error, path, std::string("cannot open for reading: ") + std::strerror(errno));
+    if (!f)
+        return npy_error(errc::io_error, path,
+                         std::string("cannot open for reading: ") + std::strerror(errno));
     std::string data;
     char buf[1 << 16];
     size_t got;
@@ -131,7 +135,8 @@ result<npy_array> npy_read(const std::string& path) {
     auto bad = [&](const std::string& what) {
         return npy_error(errc::parse_error, path, "not a valid .npy file: " + what);
     };
-    if (data.size() < 10 || data.compare(0, 6, "\x93NUMPY") != 0) return bad("the magic \\x93NUMPY is missing");
+    if (data.size() < 10 || data.compare(0, 6, "\x93NUMPY") != 0)
+        return bad("the magic \\x93NUMPY is missing");
     const int major = static_cast<unsigned char>(data[6]);
     size_t hlen = 0, hstart = 0;
     if (major == 1) {
@@ -142,7 +147,8 @@ result<npy_array> npy_read(const std::string& path) {
         for (int i = 0; i < 4; ++i) hlen |= size_t(static_cast<unsigned char>(data[8 + i])) << (8 * i);
         hstart = 12;
     } else {
-        return npy_error(errc::unsupported, path, "npy format version " + std::to_string(major) + " is not supported");
+        return npy_error(errc::unsupported, path,
+                         "npy format version " + std::to_string(major) + " is not supported");
     }
     if (data.size() < hstart + hlen) return bad("truncated header");
     const std::string h = data.substr(hstart, hlen);
@@ -163,7 +169,8 @@ result<npy_array> npy_read(const std::string& path) {
     size_t fo = value_after("'fortran_order'");
     if (fo == std::string::npos) return bad("no 'fortran_order' in the header");
     if (h.compare(fo, 4, "True") == 0)
-        return npy_error(errc::unsupported, path, "Fortran-order arrays are not supported; save with C order");
+        return npy_error(errc::unsupported, path,
+                         "Fortran-order arrays are not supported; save with C order");
     size_t s = value_after("'shape'");
     if (s == std::string::npos || h[s] != '(') return bad("no 'shape' tuple in the header");
     size_t se = h.find(')', s);
@@ -186,13 +193,15 @@ result<npy_array> npy_read(const std::string& path) {
     }
     const size_t es = descr_size(a.descr);
     if (es == 0)
-        return npy_error(errc::unsupported, path,
-                         "dtype '" + a.descr + "' is not supported (use float32, float64, int32, int64 or uint8)");
+        return npy_error(
+            errc::unsupported, path,
+            "dtype '" + a.descr + "' is not supported (use float32, float64, int32, int64 or uint8)");
     int64_t n = 0;
     if (!shape_count(a.shape, n)) return bad("the shape is too large");
     const size_t want = size_t(n) * es, have = data.size() - hstart - hlen;
     if (have != want)
-        return bad("the data holds " + std::to_string(have) + " bytes but the shape needs " + std::to_string(want));
+        return bad("the data holds " + std::to_string(have) + " bytes but the shape needs " +
+                   std::to_string(want));
     a.bytes.assign(data.begin() + std::ptrdiff_t(hstart + hlen), data.end());
     return a;
 }

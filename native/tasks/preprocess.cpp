@@ -76,7 +76,8 @@ result<preprocess_result> preprocess_run(const preprocess_request& rq) {
     if (!rq.resized_out.empty()) {
         const rgb_image resized = rgb_resize_pil(*img, r.pixels.resized, r.config.resample);
         const std::vector<uint8_t> png = png_encode_rgb(resized.pixels.data(), resized.width, resized.height);
-        status s = file_write_atomic(rq.resized_out, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+        status s = file_write_atomic(rq.resized_out,
+                                     std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
         if (!s) return s.error();
     }
     return r;

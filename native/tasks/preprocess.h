@@ -22,7 +22,8 @@ namespace aff::native {
 // Loads and parses a preprocessor_config.json; errors name the file (and the field).
 result<qwen_image_config> qwen_image_config_load(const std::string& path);
 // `model_dir`/preprocessor_config.json; a folder without one is an error that says so.
-result<qwen_image_config> qwen_image_config_load_model(const std::string& model_dir, std::string* file_used = nullptr);
+result<qwen_image_config> qwen_image_config_load_model(const std::string& model_dir,
+                                                       std::string* file_used = nullptr);
 
 // Reads and decodes an image file to RGB (PNG, JPEG, BMP, ... through stb_image); errors name the file.
 result<rgb_image> rgb_image_load(const std::string& path);

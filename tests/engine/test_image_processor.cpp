@@ -1,7 +1,8 @@
 // Tests of image_processor.h: smart_resize (hand-computed, the half-to-even trap, errors), the config
 // reader (spellings, precedence, errors naming file and field), the rescale/normalise table against
 // float32 bits numpy computed, and the patch flattening order against hand-derived positions.
-// (Bit-exact equality with the NumPy + PIL transcription on real images: tests/native/test_image_processor.py.)
+// (Bit-exact equality with the NumPy + PIL transcription on real images:
+// tests/native/test_image_processor.py.)
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -88,7 +89,8 @@ TEST(config_defaults_and_hub_file) {
 }
 
 TEST(config_size_spellings_and_precedence) {
-    auto s = aff::qwen_image_config_parse(R"({"size": {"shortest_edge": 1000, "longest_edge": 50000}})", "a.json");
+    auto s =
+        aff::qwen_image_config_parse(R"({"size": {"shortest_edge": 1000, "longest_edge": 50000}})", "a.json");
     CHECK(s.has_value() && s->min_pixels == 1000 && s->max_pixels == 50000);
     auto o = aff::qwen_image_config_parse(R"({"size": {"min_pixels": 2000, "max_pixels": 60000}})", "a.json");
     CHECK(o.has_value() && o->min_pixels == 2000 && o->max_pixels == 60000);
@@ -96,7 +98,8 @@ TEST(config_size_spellings_and_precedence) {
     auto p = aff::qwen_image_config_parse(
         R"({"size": {"shortest_edge": 1000, "longest_edge": 50000}, "max_pixels": 70000.0})", "a.json");
     CHECK(p.has_value() && p->min_pixels == 1000 && p->max_pixels == 70000);
-    auto m = aff::qwen_image_config_parse(R"({"image_mean": 0.5, "image_std": 0.25, "resample": 2})", "a.json");
+    auto m =
+        aff::qwen_image_config_parse(R"({"image_mean": 0.5, "image_std": 0.25, "resample": 2})", "a.json");
     CHECK(m.has_value() && m->image_mean[2] == 0.5 && m->image_std[1] == 0.25);
     CHECK(m->resample == aff::resample_filter::bilinear);
 }
@@ -106,18 +109,16 @@ TEST(config_errors_name_file_and_field) {
         const char* text;
         const char* field;
     };
-    for (const bad& b : {bad{R"({"image_std": [0.2, 0.0, 0.3]})", "image_std[1]"},
-                         bad{R"({"image_mean": [0.2, "x", 0.3]})", "image_mean[1]"},
-                         bad{R"({"image_mean": [0.2, 0.3]})", "image_mean"},
-                         bad{R"({"resample": 7})", "resample"},
-                         bad{R"({"resample": "bicubic"})", "resample"},
-                         bad{R"({"patch_size": 0})", "patch_size"},
-                         bad{R"({"merge_size": 2.5})", "merge_size"},
-                         bad{R"({"do_resize": 1})", "do_resize"},
-                         bad{R"({"size": {"shortest_edge": 10}})", "size"},
-                         bad{R"({"size": {"shortest_edge": 3136, "longest_edge": "x"}})", "size.longest_edge"},
-                         bad{R"({"min_pixels": 0})", "min_pixels"},
-                         bad{R"({"min_pixels": 9000, "max_pixels": 100})", "max_pixels"}}) {
+    for (const bad& b :
+         {bad{R"({"image_std": [0.2, 0.0, 0.3]})", "image_std[1]"},
+          bad{R"({"image_mean": [0.2, "x", 0.3]})", "image_mean[1]"},
+          bad{R"({"image_mean": [0.2, 0.3]})", "image_mean"}, bad{R"({"resample": 7})", "resample"},
+          bad{R"({"resample": "bicubic"})", "resample"}, bad{R"({"patch_size": 0})", "patch_size"},
+          bad{R"({"merge_size": 2.5})", "merge_size"}, bad{R"({"do_resize": 1})", "do_resize"},
+          bad{R"({"size": {"shortest_edge": 10}})", "size"},
+          bad{R"({"size": {"shortest_edge": 3136, "longest_edge": "x"}})", "size.longest_edge"},
+          bad{R"({"min_pixels": 0})", "min_pixels"},
+          bad{R"({"min_pixels": 9000, "max_pixels": 100})", "max_pixels"}}) {
         auto r = aff::qwen_image_config_parse(b.text, "m/preprocessor_config.json");
         CHECK(!r.has_value());
         if (r.has_value()) continue;
@@ -183,12 +184,12 @@ TEST(flatten_order_rows_t_hblock_wblock_hin_win_cols_c_t_py_px) {
     auto at = [&](int64_t row, int64_t col) { return pv->data[size_t(row * pv->cols + col)]; };
     // Row 7 = merge block 1 (hb 0, wb 1), in-block index 3 (hi 1, wi 1): patch (ph 1, pw 3), its top-left
     // pixel (x 42, y 14). Column (c, t, py, px) = c * 392 + t * 196 + py * 14 + px.
-    CHECK_EQ(at(7, 0), 42.0f);                            // R at (42, 14)
-    CHECK_EQ(at(7, 392), 14.0f);                          // G at (42, 14)
+    CHECK_EQ(at(7, 0), 42.0f);                                    // R at (42, 14)
+    CHECK_EQ(at(7, 392), 14.0f);                                  // G at (42, 14)
     CHECK_EQ(at(7, 2 * 392 + 5 * 14 + 9), float((51 + 19) % 7));  // B at (42 + 9, 14 + 5)
-    CHECK_EQ(at(7, 196 + 13), 55.0f);                     // frame 1 repeats frame 0: R at (55, 14)
+    CHECK_EQ(at(7, 196 + 13), 55.0f);                             // frame 1 repeats frame 0: R at (55, 14)
     // Row 21 = block 5 (hb 2, wb 1), in-block 1 (hi 0, wi 1): patch (4, 3), top-left (42, 56).
-    CHECK_EQ(at(21, 392 + 196 + 13 * 14), float(56 + 13));   // G, frame 1, py 13
+    CHECK_EQ(at(21, 392 + 196 + 13 * 14), float(56 + 13));  // G, frame 1, py 13
     CHECK_EQ(at(21, 12), 54.0f);
     // Row 2 = block 0, in-block 2 (hi 1, wi 0): patch (1, 0), top-left (0, 14).
     CHECK_EQ(at(2, 392), 14.0f);
@@ -239,9 +240,9 @@ TEST(pixel_values_digests_match_the_numpy_transcription) {
         uint64_t digest;
     };
     const digest_case cases[] = {
-    {97, 61, "defaults", 84, 56, 4, 6, 0x2ee63ed70014a6d9ull},
-    {30, 40, "hub_7b", 56, 84, 6, 4, 0xa4f7a24f7c4a911dull},
-    {333, 210, "small_bilinear", 224, 140, 10, 16, 0xbde5e0ca6b3f17c9ull},
+        {97, 61, "defaults", 84, 56, 4, 6, 0x2ee63ed70014a6d9ull},
+        {30, 40, "hub_7b", 56, 84, 6, 4, 0xa4f7a24f7c4a911dull},
+        {333, 210, "small_bilinear", 224, 140, 10, 16, 0xbde5e0ca6b3f17c9ull},
     };
     for (const digest_case& c : cases) {
         aff::qwen_image_config cfg;

@@ -30,7 +30,8 @@ TEST(bicubic_downscale_by_two_hand_computed) {
     // (x - 0.5) / 2 = -0.25, 0.25, 0.75, 1.25: Keys a = -0.5 gives 0.8671875, 0.8671875, 0.2265625,
     // -0.0703125 (sum 1.890625). Row [0, 70, 140, 210]: 77.65625 / 1.890625 = 41.07 -> 41.
     // Output 1 (center 3.0): weights mirrored: 319.375 / 1.890625 = 168.93 -> 169.
-    aff::rgb_image out = aff::rgb_resize_pil(row_image({0, 70, 140, 210}), {2, 1}, aff::resample_filter::bicubic);
+    aff::rgb_image out =
+        aff::rgb_resize_pil(row_image({0, 70, 140, 210}), {2, 1}, aff::resample_filter::bicubic);
     CHECK_EQ(out.width, 2);
     CHECK(red(out) == (std::vector<int>{41, 169}));
 }
@@ -54,14 +55,17 @@ TEST(box_and_bilinear_downscale) {
     // BOX 4 -> 2: support 0.5 * 2 = 1, each output averages two inputs: (0 + 70) / 2 = 35, 175.
     aff::rgb_image b = aff::rgb_resize_pil(row_image({0, 70, 140, 210}), {2, 1}, aff::resample_filter::box);
     CHECK(red(b) == (std::vector<int>{35, 175}));
-    // BILINEAR 4 -> 2: triangle weights 3/7, 3/7, 1/7: (3 * 70 + 140) / 7 = 50; (70 + 3 * 140 + 3 * 210) / 7 = 160.
-    aff::rgb_image l = aff::rgb_resize_pil(row_image({0, 70, 140, 210}), {2, 1}, aff::resample_filter::bilinear);
+    // BILINEAR 4 -> 2: triangle weights 3/7, 3/7, 1/7: (3 * 70 + 140) / 7 = 50; (70 + 3 * 140 + 3 * 210) / 7
+    // = 160.
+    aff::rgb_image l =
+        aff::rgb_resize_pil(row_image({0, 70, 140, 210}), {2, 1}, aff::resample_filter::bilinear);
     CHECK(red(l) == (std::vector<int>{50, 160}));
 }
 
 TEST(nearest_follows_pillows_affine_scale) {
     // 5 -> 2: step 2.5 from 1.25: sources 1 and 3. 2 -> 5: step 0.4 from 0.2: 0, 0, 1, 1, 1.
-    aff::rgb_image a = aff::rgb_resize_pil(row_image({10, 20, 30, 40, 50}), {2, 1}, aff::resample_filter::nearest);
+    aff::rgb_image a =
+        aff::rgb_resize_pil(row_image({10, 20, 30, 40, 50}), {2, 1}, aff::resample_filter::nearest);
     CHECK(red(a) == (std::vector<int>{20, 40}));
     aff::rgb_image b = aff::rgb_resize_pil(row_image({10, 20}), {5, 1}, aff::resample_filter::nearest);
     CHECK(red(b) == (std::vector<int>{10, 10, 20, 20, 20}));
@@ -118,24 +122,24 @@ TEST(pillow_digests_every_filter) {
         uint64_t digest;
     };
     const digest_case cases[] = {
-    {97, 61, 40, 50, aff::resample_filter::nearest, 0x7d7b166c03a03cafull},
-    {97, 61, 40, 50, aff::resample_filter::box, 0x623cef1f113218f5ull},
-    {97, 61, 40, 50, aff::resample_filter::bilinear, 0xf2c28a220e9e0992ull},
-    {97, 61, 40, 50, aff::resample_filter::hamming, 0xbf2f8ffc8d2c1d18ull},
-    {97, 61, 40, 50, aff::resample_filter::bicubic, 0x644325299615c737ull},
-    {97, 61, 40, 50, aff::resample_filter::lanczos, 0xe741852eee909048ull},
-    {40, 50, 97, 61, aff::resample_filter::nearest, 0xe7fbdf3dd712a382ull},
-    {40, 50, 97, 61, aff::resample_filter::box, 0x1b6bfe03d271f1a9ull},
-    {40, 50, 97, 61, aff::resample_filter::bilinear, 0x81f3718c33a6b8c2ull},
-    {40, 50, 97, 61, aff::resample_filter::hamming, 0x631d1048d90f7f1eull},
-    {40, 50, 97, 61, aff::resample_filter::bicubic, 0xf99c417dcee3cdd2ull},
-    {40, 50, 97, 61, aff::resample_filter::lanczos, 0x29fd770571bbde8aull},
-    {300, 7, 13, 29, aff::resample_filter::nearest, 0x40c92e72e5e600e2ull},
-    {300, 7, 13, 29, aff::resample_filter::box, 0x37a32fb9c039bdf4ull},
-    {300, 7, 13, 29, aff::resample_filter::bilinear, 0xe799c863d99f1d13ull},
-    {300, 7, 13, 29, aff::resample_filter::hamming, 0x754623fa6ed94775ull},
-    {300, 7, 13, 29, aff::resample_filter::bicubic, 0x41dff3d2313ecd92ull},
-    {300, 7, 13, 29, aff::resample_filter::lanczos, 0x58bd1c3300bf741dull},
+        {97, 61, 40, 50, aff::resample_filter::nearest, 0x7d7b166c03a03cafull},
+        {97, 61, 40, 50, aff::resample_filter::box, 0x623cef1f113218f5ull},
+        {97, 61, 40, 50, aff::resample_filter::bilinear, 0xf2c28a220e9e0992ull},
+        {97, 61, 40, 50, aff::resample_filter::hamming, 0xbf2f8ffc8d2c1d18ull},
+        {97, 61, 40, 50, aff::resample_filter::bicubic, 0x644325299615c737ull},
+        {97, 61, 40, 50, aff::resample_filter::lanczos, 0xe741852eee909048ull},
+        {40, 50, 97, 61, aff::resample_filter::nearest, 0xe7fbdf3dd712a382ull},
+        {40, 50, 97, 61, aff::resample_filter::box, 0x1b6bfe03d271f1a9ull},
+        {40, 50, 97, 61, aff::resample_filter::bilinear, 0x81f3718c33a6b8c2ull},
+        {40, 50, 97, 61, aff::resample_filter::hamming, 0x631d1048d90f7f1eull},
+        {40, 50, 97, 61, aff::resample_filter::bicubic, 0xf99c417dcee3cdd2ull},
+        {40, 50, 97, 61, aff::resample_filter::lanczos, 0x29fd770571bbde8aull},
+        {300, 7, 13, 29, aff::resample_filter::nearest, 0x40c92e72e5e600e2ull},
+        {300, 7, 13, 29, aff::resample_filter::box, 0x37a32fb9c039bdf4ull},
+        {300, 7, 13, 29, aff::resample_filter::bilinear, 0xe799c863d99f1d13ull},
+        {300, 7, 13, 29, aff::resample_filter::hamming, 0x754623fa6ed94775ull},
+        {300, 7, 13, 29, aff::resample_filter::bicubic, 0x41dff3d2313ecd92ull},
+        {300, 7, 13, 29, aff::resample_filter::lanczos, 0x58bd1c3300bf741dull},
     };
     for (const digest_case& c : cases) {
         aff::rgb_image im;

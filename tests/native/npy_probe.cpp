@@ -14,8 +14,12 @@ namespace {
 
 // The value formulas test_npy.py repeats: float32 bit patterns spread over every class (NaNs, infs,
 // denormals, -0) and int64 values up to the limits.
-uint32_t f32_bits(uint64_t i) { return uint32_t((i * 2654435761ULL + 12345ULL) & 0xffffffffULL); }
-int64_t i64_value(uint64_t i) { return int64_t(i * 0x9E3779B97F4A7C15ULL); }
+uint32_t f32_bits(uint64_t i) {
+    return uint32_t((i * 2654435761ULL + 12345ULL) & 0xffffffffULL);
+}
+int64_t i64_value(uint64_t i) {
+    return int64_t(i * 0x9E3779B97F4A7C15ULL);
+}
 
 std::vector<float> f32_values(int64_t n) {
     std::vector<float> v(static_cast<size_t>(n));
@@ -45,9 +49,9 @@ int main(int argc, char** argv) {
             const char* name;
             std::vector<int64_t> shape;
         };
-        for (const shaped& s : {shaped{"f32_2d", {7, 13}}, shaped{"f32_1d", {5}}, shaped{"f32_0d", {}},
-                                shaped{"f32_3d", {2, 3, 4}}, shaped{"f32_empty", {0, 4}},
-                                shaped{"f32_wide", {3, 70000}}}) {
+        for (const shaped& s :
+             {shaped{"f32_2d", {7, 13}}, shaped{"f32_1d", {5}}, shaped{"f32_0d", {}},
+              shaped{"f32_3d", {2, 3, 4}}, shaped{"f32_empty", {0, 4}}, shaped{"f32_wide", {3, 70000}}}) {
             int64_t n = 1;
             for (int64_t d : s.shape) n *= d;
             std::vector<float> v = f32_values(n);

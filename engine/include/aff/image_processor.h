@@ -2,8 +2,8 @@
 // numpy/PIL one): an RGB image in, `pixel_values` [patches, 1176] and `image_grid_thw` out, the same
 // floats transformers computes.
 //
-//   aff::result<aff::qwen_image_config> cfg =
-//       aff::qwen_image_config_parse(text_of("DIR/preprocessor_config.json"), "DIR/preprocessor_config.json");
+//   std::string file = "DIR/preprocessor_config.json";
+//   aff::result<aff::qwen_image_config> cfg = aff::qwen_image_config_parse(text_of(file), file);
 //   if (!cfg) { puts(aff::error_string(cfg.error()).c_str()); }       // names the file and the field
 //   aff::result<aff::qwen_pixel_values> pv = aff::qwen_image_preprocess(rgb, *cfg);
 //   // pv->data: pv->rows x pv->cols float32, row-major; pv->grid_t/grid_h/grid_w = image_grid_thw;
@@ -88,9 +88,9 @@ result<extent> qwen_smart_resize(int height, int width, int factor, int64_t min_
 result<extent> qwen_smart_resize(int height, int width, const qwen_image_config& cfg);
 
 struct qwen_pixel_values {
-    std::vector<float> data;  // rows x cols, row-major
-    int64_t rows = 0;         // grid_t * grid_h * grid_w
-    int64_t cols = 0;         // 3 * temporal_patch_size * patch_size^2 (1176)
+    std::vector<float> data;                 // rows x cols, row-major
+    int64_t rows = 0;                        // grid_t * grid_h * grid_w
+    int64_t cols = 0;                        // 3 * temporal_patch_size * patch_size^2 (1176)
     int grid_t = 0, grid_h = 0, grid_w = 0;  // image_grid_thw, in patches
     int merge_size = 2;
     extent original;  // the input size

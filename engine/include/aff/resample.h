@@ -7,8 +7,9 @@
 // (convolution filters) and src/libImaging/Geometry.c (NEAREST, an affine scale).
 //
 //   aff::rgb_image small = aff::rgb_resize_pil(img, {448, 336}, aff::resample_filter::bicubic);
-//   std::vector<uint8_t> g = aff::resample_u8(grey.data(), w, h, 1, {w / 2, h / 2}, aff::resample_filter::box);
-//   aff::result<aff::resample_filter> f = aff::resample_filter_from_pil(3);   // config "resample": 3
+//   std::vector<uint8_t> g = aff::resample_u8(grey.data(), w, h, 1, {w / 2, h / 2},
+//                                             aff::resample_filter::box);   // 1..4 channels
+//   aff::result<aff::resample_filter> f = aff::resample_filter_from_pil(3);  // config "resample": 3
 //
 // Conventions (what makes it pixel-exact):
 //  - Convolution filters (BOX, BILINEAR, HAMMING, BICUBIC, LANCZOS) are separable: a horizontal pass
@@ -40,9 +41,17 @@
 namespace aff {
 
 // Pillow's numbering (PIL.Image.Resampling), as preprocessor_config.json's "resample" stores it.
-enum class resample_filter : int { nearest = 0, lanczos = 1, bilinear = 2, bicubic = 3, box = 4, hamming = 5 };
+enum class resample_filter : int {
+    nearest = 0,
+    lanczos = 1,
+    bilinear = 2,
+    bicubic = 3,
+    box = 4,
+    hamming = 5
+};
 
-const char* resample_filter_name(resample_filter f);  // "nearest", "lanczos", "bilinear", "bicubic", "box", "hamming"
+// "nearest", "lanczos", "bilinear", "bicubic", "box", "hamming".
+const char* resample_filter_name(resample_filter f);
 // 0..5 as above; anything else: invalid_argument naming the valid values.
 result<resample_filter> resample_filter_from_pil(int value);
 // The names above (case-sensitive, also "antialias" for lanczos as old Pillow spelled it).
