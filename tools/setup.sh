@@ -21,6 +21,8 @@ pkgs=(g++ cmake ninja-build pkg-config nlohmann-json3-dev libstb-dev libcli11-de
 pkgs+=(python3 python3-numpy)
 # The UMD importer test writes .mat files with scipy.io.savemat (an independent MAT-file writer).
 pkgs+=(python3-scipy)
+# The image processor's tests and bench: Pillow is the resampling oracle (tests/native/test_resample_pil.py).
+pkgs+=(python3-pil)
 # The reward: the Python module (pybind11), WordNet data for the default profile's similarity,
 # gensim to check our word2vec cosine against, clang for the libFuzzer target.
 pkgs+=(pybind11-dev python3-dev wordnet-base python3-gensim clang)
