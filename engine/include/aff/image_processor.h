@@ -12,7 +12,8 @@
 //
 // The steps (ref: transformers src/transformers/models/qwen2_vl/image_processing_qwen2_vl.py,
 // Qwen2VLImageProcessor._preprocess, and image_transforms.py resize / rescale / normalize; the
-// reference transcription is tests/native/qwen_processor_ref.py):
+// reference transcription is tests/native/qwen_processor_ref.py; the facts in our words:
+// ref: docs/reference/qwen2vl-image-processor.md "The processor"):
 //  1. size: qwen_smart_resize(height, width) with factor = patch_size * merge_size (28).
 //  2. resize (do_resize): Pillow's Image.resize to that size with the configured filter (BICUBIC, 3,
 //     by default; resample.h), skipped when the size is unchanged (Pillow returns a copy).

@@ -4,7 +4,8 @@
 // to 840x840 with Image.BILINEAR, and Hugging Face's Qwen2-VL image processor resizes to its
 // smart_resize size with Image.BICUBIC. To give the model the same pixels, this is a port (written from
 // the algorithm, not the code) of Pillow's resampling: ref: Pillow 9.4 src/libImaging/Resample.c
-// (convolution filters) and src/libImaging/Geometry.c (NEAREST, an affine scale).
+// (convolution filters) and src/libImaging/Geometry.c (NEAREST, an affine scale); the facts in our words:
+// ref: docs/reference/qwen2vl-image-processor.md "Pillow's resampling".
 //
 //   aff::rgb_image small = aff::rgb_resize_pil(img, {448, 336}, aff::resample_filter::bicubic);
 //   std::vector<uint8_t> g = aff::resample_u8(grey.data(), w, h, 1, {w / 2, h / 2},
