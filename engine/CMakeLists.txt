@@ -31,9 +31,6 @@ add_library(aff_engine STATIC
 )
 # polygon.cpp reproduces pycocotools' rounding step by step: no fused multiply-add.
 set_source_files_properties(src/polygon.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
-# The Qwen2.5-VL image processor and Pillow's resampling (pixel-exact: no fused multiply-add).
-target_sources(aff_engine PRIVATE src/resample.cpp src/image_processor.cpp)
-set_source_files_properties(src/resample.cpp src/image_processor.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 target_include_directories(aff_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(aff_engine SYSTEM PRIVATE ${AFF_THIRD_PARTY_INCLUDE})
 target_compile_features(aff_engine PUBLIC cxx_std_20)
@@ -43,3 +40,6 @@ endif()
 if(EMSCRIPTEN)
   target_compile_options(aff_engine PUBLIC -msimd128)
 endif()
+# The Qwen2.5-VL image processor and Pillow's resampling (pixel-exact: no fused multiply-add).
+target_sources(aff_engine PRIVATE src/resample.cpp src/image_processor.cpp)
+set_source_files_properties(src/resample.cpp src/image_processor.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
