@@ -3,11 +3,12 @@
 # reads the real model outputs in tests/fixtures (-sNODERAWFS=1 under wasm).
 set(AFF_ENGINE_TESTS status geometry mask rle metrics heatmap dataset grpo json_lite response similarity reward sam matfile polygon)
 # Later modules (review, prompt, chat, judge, ...) join when their test file exists.
-foreach(name review prompt chat judge overlay resample image_processor)
+foreach(name review prompt chat judge overlay)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.cpp)
     list(APPEND AFF_ENGINE_TESTS ${name})
   endif()
 endforeach()
+list(APPEND AFF_ENGINE_TESTS resample image_processor)  # the Qwen2.5-VL image processor (branch img)
 
 foreach(name IN LISTS AFF_ENGINE_TESTS)
   set(target engine_${name}_test)
