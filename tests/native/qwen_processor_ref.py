@@ -68,7 +68,7 @@ def config_from_dict(d):
 
 def preprocess(image, cfg):
     """pixel_values [grid_t*grid_h*grid_w, C*T*P*P] float32, (grid_t, grid_h, grid_w), (h', w')."""
-    image = image.convert("RGB")  # convert_to_rgb (RGB inputs here)
+    image = image.convert("RGB")  # convert_to_rgb: PIL convert("RGB") (grey replicated, alpha dropped)
     arr = np.array(image)  # to_numpy_array: HWC uint8
     height, width = arr.shape[:2]
     rh, rw = height, width

@@ -148,7 +148,7 @@ def model_folder_and_resized_png():
 
 
 @case
-def grey_and_palette_inputs():
+def grey_palette_and_alpha_inputs():
     # Mode L and P PNGs: transformers converts them with PIL's convert("RGB"); our decoder expands them
     # the same way (grey replicated, palette looked up), so the values still agree bit for bit.
     a = rng.randint(0, 256, size=(90, 130), dtype=np.uint8)
@@ -157,6 +157,13 @@ def grey_and_palette_inputs():
     Image.fromarray(rng.randint(0, 256, size=(90, 130, 3), dtype=np.uint8), "RGB").quantize(64).save(path("pal.png"))
     assert Image.open(path("pal.png")).mode == "P"
     check_equal(path("pal.png"), "qwen25vl_7b", (140, 84))
+    # RGBA and LA: convert("RGB") drops alpha (transformers' convert_to_rgb); so does our decoder.
+    rgba = rng.randint(0, 256, size=(90, 130, 4), dtype=np.uint8)
+    Image.fromarray(rgba, "RGBA").save(path("rgba.png"))
+    check_equal(path("rgba.png"), "qwen25vl_7b", (140, 84))
+    Image.fromarray(rgba[..., :2].copy(), "LA").save(path("la.png"))
+    assert Image.open(path("la.png")).mode == "LA"
+    check_equal(path("la.png"), "qwen25vl_7b", (140, 84))
 
 
 def expect_error(args, *needles):

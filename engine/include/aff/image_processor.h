@@ -36,7 +36,8 @@
 //
 // Inputs are already RGB (do_convert_rgb is recorded, not applied: decode with image_decode_rgb). Pixel
 // parity assumes the same decoded pixels: PNG decodes identically everywhere, JPEG decoders differ
-// (stb_image vs libjpeg), and Hugging Face composites RGBA images over white where we drop alpha.
+// (stb_image vs libjpeg). Grey, palette and alpha images: image_decode_rgb expands grey and drops alpha,
+// as transformers' convert_to_rgb (PIL's convert("RGB")) does.
 #pragma once
 
 #include <array>
