@@ -1,8 +1,11 @@
 // Tests of image_processor.h: smart_resize (hand-computed, the half-to-even trap, errors), the config
 // reader (spellings, precedence, errors naming file and field), the rescale/normalise table against
 // float32 bits numpy computed, and the patch flattening order against hand-derived positions.
-// (Bit-exact equality with the NumPy + PIL transcription on real images: tests/native/test_image_processor.py.)
+// (Bit-exact equality with the NumPy + PIL transcription on real images:
+// tests/native/test_image_processor.py.)
+#include <cstdio>
 #include <cstring>
+#include <string>
 
 #include "aff/image_processor.h"
 #include "check.h"
@@ -86,7 +89,8 @@ TEST(config_defaults_and_hub_file) {
 }
 
 TEST(config_size_spellings_and_precedence) {
-    auto s = aff::qwen_image_config_parse(R"({"size": {"shortest_edge": 1000, "longest_edge": 50000}})", "a.json");
+    auto s =
+        aff::qwen_image_config_parse(R"({"size": {"shortest_edge": 1000, "longest_edge": 50000}})", "a.json");
     CHECK(s.has_value() && s->min_pixels == 1000 && s->max_pixels == 50000);
     auto o = aff::qwen_image_config_parse(R"({"size": {"min_pixels": 2000, "max_pixels": 60000}})", "a.json");
     CHECK(o.has_value() && o->min_pixels == 2000 && o->max_pixels == 60000);
@@ -94,7 +98,8 @@ TEST(config_size_spellings_and_precedence) {
     auto p = aff::qwen_image_config_parse(
         R"({"size": {"shortest_edge": 1000, "longest_edge": 50000}, "max_pixels": 70000.0})", "a.json");
     CHECK(p.has_value() && p->min_pixels == 1000 && p->max_pixels == 70000);
-    auto m = aff::qwen_image_config_parse(R"({"image_mean": 0.5, "image_std": 0.25, "resample": 2})", "a.json");
+    auto m =
+        aff::qwen_image_config_parse(R"({"image_mean": 0.5, "image_std": 0.25, "resample": 2})", "a.json");
     CHECK(m.has_value() && m->image_mean[2] == 0.5 && m->image_std[1] == 0.25);
     CHECK(m->resample == aff::resample_filter::bilinear);
 }
@@ -104,18 +109,16 @@ TEST(config_errors_name_file_and_field) {
         const char* text;
         const char* field;
     };
-    for (const bad& b : {bad{R"({"image_std": [0.2, 0.0, 0.3]})", "image_std[1]"},
-                         bad{R"({"image_mean": [0.2, "x", 0.3]})", "image_mean[1]"},
-                         bad{R"({"image_mean": [0.2, 0.3]})", "image_mean"},
-                         bad{R"({"resample": 7})", "resample"},
-                         bad{R"({"resample": "bicubic"})", "resample"},
-                         bad{R"({"patch_size": 0})", "patch_size"},
-                         bad{R"({"merge_size": 2.5})", "merge_size"},
-                         bad{R"({"do_resize": 1})", "do_resize"},
-                         bad{R"({"size": {"shortest_edge": 10}})", "size"},
-                         bad{R"({"size": {"shortest_edge": 3136, "longest_edge": "x"}})", "size.longest_edge"},
-                         bad{R"({"min_pixels": 0})", "min_pixels"},
-                         bad{R"({"min_pixels": 9000, "max_pixels": 100})", "max_pixels"}}) {
+    for (const bad& b :
+         {bad{R"({"image_std": [0.2, 0.0, 0.3]})", "image_std[1]"},
+          bad{R"({"image_mean": [0.2, "x", 0.3]})", "image_mean[1]"},
+          bad{R"({"image_mean": [0.2, 0.3]})", "image_mean"}, bad{R"({"resample": 7})", "resample"},
+          bad{R"({"resample": "bicubic"})", "resample"}, bad{R"({"patch_size": 0})", "patch_size"},
+          bad{R"({"merge_size": 2.5})", "merge_size"}, bad{R"({"do_resize": 1})", "do_resize"},
+          bad{R"({"size": {"shortest_edge": 10}})", "size"},
+          bad{R"({"size": {"shortest_edge": 3136, "longest_edge": "x"}})", "size.longest_edge"},
+          bad{R"({"min_pixels": 0})", "min_pixels"},
+          bad{R"({"min_pixels": 9000, "max_pixels": 100})", "max_pixels"}}) {
         auto r = aff::qwen_image_config_parse(b.text, "m/preprocessor_config.json");
         CHECK(!r.has_value());
         if (r.has_value()) continue;
@@ -125,6 +128,7 @@ TEST(config_errors_name_file_and_field) {
     }
     auto j = aff::qwen_image_config_parse("{\"min_pixels\": 3136,\n \"max_pixels\": }", "x.json");
     CHECK(!j.has_value() && j.error().code == aff::errc::parse_error && j.error().file == "x.json");
+    if (!j.has_value()) CHECK_EQ(j.error().line, int64_t(2));  // the '}' on line 2
     CHECK(!aff::qwen_image_config_parse("[1, 2]", "x.json").has_value());
 }
 
@@ -148,7 +152,8 @@ TEST(value_table_matches_numpy_bits) {
     CHECK_EQ(bits(r[1]), 0x3b808081u);
     CHECK_EQ(bits(r[255]), 0x3f800000u);
     cfg.do_rescale = false;
-    CHECK_EQ(aff::qwen_image_value_table(cfg)[200], 200.0f);
+    const std::vector<float> raw = aff::qwen_image_value_table(cfg);
+    CHECK_EQ(raw[200], 200.0f);
 }
 
 TEST(flatten_order_rows_t_hblock_wblock_hin_win_cols_c_t_py_px) {
@@ -179,12 +184,12 @@ TEST(flatten_order_rows_t_hblock_wblock_hin_win_cols_c_t_py_px) {
     auto at = [&](int64_t row, int64_t col) { return pv->data[size_t(row * pv->cols + col)]; };
     // Row 7 = merge block 1 (hb 0, wb 1), in-block index 3 (hi 1, wi 1): patch (ph 1, pw 3), its top-left
     // pixel (x 42, y 14). Column (c, t, py, px) = c * 392 + t * 196 + py * 14 + px.
-    CHECK_EQ(at(7, 0), 42.0f);                            // R at (42, 14)
-    CHECK_EQ(at(7, 392), 14.0f);                          // G at (42, 14)
+    CHECK_EQ(at(7, 0), 42.0f);                                    // R at (42, 14)
+    CHECK_EQ(at(7, 392), 14.0f);                                  // G at (42, 14)
     CHECK_EQ(at(7, 2 * 392 + 5 * 14 + 9), float((51 + 19) % 7));  // B at (42 + 9, 14 + 5)
-    CHECK_EQ(at(7, 196 + 13), 55.0f);                     // frame 1 repeats frame 0: R at (55, 14)
+    CHECK_EQ(at(7, 196 + 13), 55.0f);                             // frame 1 repeats frame 0: R at (55, 14)
     // Row 21 = block 5 (hb 2, wb 1), in-block 1 (hi 0, wi 1): patch (4, 3), top-left (42, 56).
-    CHECK_EQ(at(21, 392 + 196 + 13 * 14), float(56 + 13));   // G, frame 1, py 13
+    CHECK_EQ(at(21, 392 + 196 + 13 * 14), float(56 + 13));  // G, frame 1, py 13
     CHECK_EQ(at(21, 12), 54.0f);
     // Row 2 = block 0, in-block 2 (hi 1, wi 0): patch (1, 0), top-left (0, 14).
     CHECK_EQ(at(2, 392), 14.0f);
@@ -222,6 +227,57 @@ TEST(uniform_image_resized_stays_uniform) {
     bool uniform = true;
     for (float v : pv->data) uniform &= v == float(77.0 * (1.0 / 255.0));
     CHECK(uniform);
+}
+
+TEST(pixel_values_digests_match_the_numpy_transcription) {
+    // FNV-1a 64 of the float32 pixel_values that tests/native/qwen_processor_ref.py (NumPy + Pillow,
+    // transcribing transformers' Qwen2VLImageProcessor) computes on an LCG image, written by
+    // tests/engine/gen_image_processor_digests.py; recomputed here natively and under wasm.
+    struct digest_case {
+        int w, h;
+        const char* config;
+        int rw, rh, gh, gw;
+        uint64_t digest;
+    };
+    const digest_case cases[] = {
+        {97, 61, "defaults", 84, 56, 4, 6, 0x2ee63ed70014a6d9ull},
+        {30, 40, "hub_7b", 56, 84, 6, 4, 0xa4f7a24f7c4a911dull},
+        {333, 210, "small_bilinear", 224, 140, 10, 16, 0xbde5e0ca6b3f17c9ull},
+    };
+    for (const digest_case& c : cases) {
+        aff::qwen_image_config cfg;
+        if (std::string(c.config) == "hub_7b") {
+            cfg.min_pixels = 3136;
+            cfg.max_pixels = 12845056;
+        } else if (std::string(c.config) == "small_bilinear") {
+            cfg.min_pixels = 3136;
+            cfg.max_pixels = 40000;
+            cfg.resample = aff::resample_filter::bilinear;
+        }
+        aff::rgb_image im = solid(c.w, c.h, 0);
+        uint32_t s = 7;
+        for (uint8_t& p : im.pixels) {
+            s = s * 1664525u + 1013904223u;
+            p = uint8_t(s >> 24);
+        }
+        auto pv = aff::qwen_image_preprocess(im, cfg);
+        CHECK(pv.has_value());
+        if (!pv) continue;
+        CHECK(pv->resized == (aff::extent{c.rw, c.rh}));
+        CHECK(pv->grid_h == c.gh && pv->grid_w == c.gw);
+        uint64_t h = 0xcbf29ce484222325ull;
+        for (float f : pv->data) {
+            const uint32_t b = bits(f);
+            for (int k = 0; k < 4; ++k) {  // little-endian bytes, as numpy's '<f4'
+                h ^= (b >> (8 * k)) & 0xffu;
+                h *= 0x100000001b3ull;
+            }
+        }
+        if (h != c.digest)
+            std::printf("  %dx%d %s: digest %016llx, reference %016llx\n", c.w, c.h, c.config,
+                        (unsigned long long)h, (unsigned long long)c.digest);
+        CHECK(h == c.digest);
+    }
 }
 
 AFF_TEST_MAIN()

@@ -2,8 +2,8 @@
 // numpy/PIL one): an RGB image in, `pixel_values` [patches, 1176] and `image_grid_thw` out, the same
 // floats transformers computes.
 //
-//   aff::result<aff::qwen_image_config> cfg =
-//       aff::qwen_image_config_parse(text_of("DIR/preprocessor_config.json"), "DIR/preprocessor_config.json");
+//   std::string file = "DIR/preprocessor_config.json";
+//   aff::result<aff::qwen_image_config> cfg = aff::qwen_image_config_parse(text_of(file), file);
 //   if (!cfg) { puts(aff::error_string(cfg.error()).c_str()); }       // names the file and the field
 //   aff::result<aff::qwen_pixel_values> pv = aff::qwen_image_preprocess(rgb, *cfg);
 //   // pv->data: pv->rows x pv->cols float32, row-major; pv->grid_t/grid_h/grid_w = image_grid_thw;
@@ -12,7 +12,8 @@
 //
 // The steps (ref: transformers src/transformers/models/qwen2_vl/image_processing_qwen2_vl.py,
 // Qwen2VLImageProcessor._preprocess, and image_transforms.py resize / rescale / normalize; the
-// reference transcription is tests/native/qwen_processor_ref.py):
+// reference transcription is tests/native/qwen_processor_ref.py; the facts in our words:
+// ref: docs/reference/qwen2vl-image-processor.md "The processor"):
 //  1. size: qwen_smart_resize(height, width) with factor = patch_size * merge_size (28).
 //  2. resize (do_resize): Pillow's Image.resize to that size with the configured filter (BICUBIC, 3,
 //     by default; resample.h), skipped when the size is unchanged (Pillow returns a copy).
@@ -35,7 +36,8 @@
 //
 // Inputs are already RGB (do_convert_rgb is recorded, not applied: decode with image_decode_rgb). Pixel
 // parity assumes the same decoded pixels: PNG decodes identically everywhere, JPEG decoders differ
-// (stb_image vs libjpeg), and Hugging Face composites RGBA images over white where we drop alpha.
+// (stb_image vs libjpeg). Grey, palette and alpha images: image_decode_rgb expands grey and drops alpha,
+// as transformers' convert_to_rgb (PIL's convert("RGB")) does.
 #pragma once
 
 #include <array>
@@ -88,9 +90,9 @@ result<extent> qwen_smart_resize(int height, int width, int factor, int64_t min_
 result<extent> qwen_smart_resize(int height, int width, const qwen_image_config& cfg);
 
 struct qwen_pixel_values {
-    std::vector<float> data;  // rows x cols, row-major
-    int64_t rows = 0;         // grid_t * grid_h * grid_w
-    int64_t cols = 0;         // 3 * temporal_patch_size * patch_size^2 (1176)
+    std::vector<float> data;                 // rows x cols, row-major
+    int64_t rows = 0;                        // grid_t * grid_h * grid_w
+    int64_t cols = 0;                        // 3 * temporal_patch_size * patch_size^2 (1176)
     int grid_t = 0, grid_h = 0, grid_w = 0;  // image_grid_thw, in patches
     int merge_size = 2;
     extent original;  // the input size

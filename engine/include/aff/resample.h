@@ -4,11 +4,13 @@
 // to 840x840 with Image.BILINEAR, and Hugging Face's Qwen2-VL image processor resizes to its
 // smart_resize size with Image.BICUBIC. To give the model the same pixels, this is a port (written from
 // the algorithm, not the code) of Pillow's resampling: ref: Pillow 9.4 src/libImaging/Resample.c
-// (convolution filters) and src/libImaging/Geometry.c (NEAREST, an affine scale).
+// (convolution filters) and src/libImaging/Geometry.c (NEAREST, an affine scale); the facts in our words:
+// ref: docs/reference/qwen2vl-image-processor.md "Pillow's resampling".
 //
 //   aff::rgb_image small = aff::rgb_resize_pil(img, {448, 336}, aff::resample_filter::bicubic);
-//   std::vector<uint8_t> g = aff::resample_u8(grey.data(), w, h, 1, {w / 2, h / 2}, aff::resample_filter::box);
-//   aff::result<aff::resample_filter> f = aff::resample_filter_from_pil(3);   // config "resample": 3
+//   std::vector<uint8_t> g = aff::resample_u8(grey.data(), w, h, 1, {w / 2, h / 2},
+//                                             aff::resample_filter::box);   // 1..4 channels
+//   aff::result<aff::resample_filter> f = aff::resample_filter_from_pil(3);  // config "resample": 3
 //
 // Conventions (what makes it pixel-exact):
 //  - Convolution filters (BOX, BILINEAR, HAMMING, BICUBIC, LANCZOS) are separable: a horizontal pass
@@ -25,7 +27,8 @@
 //  - Same size: a copy (Pillow returns a copy). Empty input or target: an empty result.
 //  - BILINEAR and BICUBIC use + - * / only and are bit-identical on every IEEE-754 host (the file is
 //    compiled without floating-point contraction); HAMMING and LANCZOS call sin/cos, whose last bit
-//    may differ between C libraries (native vs wasm), which can move a weight by one unit in 2^22.
+//    could differ between C libraries and move a weight by one unit in 2^22 (glibc and emscripten
+//    3.1.6's libm both match Pillow on the test digests).
 #pragma once
 
 #include <cstdint>
@@ -39,9 +42,17 @@
 namespace aff {
 
 // Pillow's numbering (PIL.Image.Resampling), as preprocessor_config.json's "resample" stores it.
-enum class resample_filter : int { nearest = 0, lanczos = 1, bilinear = 2, bicubic = 3, box = 4, hamming = 5 };
+enum class resample_filter : int {
+    nearest = 0,
+    lanczos = 1,
+    bilinear = 2,
+    bicubic = 3,
+    box = 4,
+    hamming = 5
+};
 
-const char* resample_filter_name(resample_filter f);  // "nearest", "lanczos", "bilinear", "bicubic", "box", "hamming"
+// "nearest", "lanczos", "bilinear", "bicubic", "box", "hamming".
+const char* resample_filter_name(resample_filter f);
 // 0..5 as above; anything else: invalid_argument naming the valid values.
 result<resample_filter> resample_filter_from_pil(int value);
 // The names above (case-sensitive, also "antialias" for lanczos as old Pillow spelled it).
