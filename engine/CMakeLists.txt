@@ -42,3 +42,11 @@ if(EMSCRIPTEN)
 endif()
 # The SAM / SAM 2 encoder and decoder I/O contract (aff/sam_contract.h), read by every host.
 target_sources(aff_engine PRIVATE src/sam_contract.cpp)
+# The reasoner's portable parts: safetensors headers / shard index, Qwen2.5-VL config.json.
+target_sources(aff_engine PRIVATE src/safetensors.cpp src/qwen_config.cpp)
+# The Qwen2 byte-level BPE tokenizer (tokenizer.h) over generated Unicode tables
+# (tools/gen_unicode_tables.py), and the Qwen2.5-VL chat template (qwen_chat.h).
+target_sources(aff_engine PRIVATE src/tokenizer.cpp src/unicode.cpp src/unicode_tables.cpp src/qwen_chat.cpp)
+# The Qwen2.5-VL image processor and Pillow's resampling (pixel-exact: no fused multiply-add).
+target_sources(aff_engine PRIVATE src/resample.cpp src/image_processor.cpp)
+set_source_files_properties(src/resample.cpp src/image_processor.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

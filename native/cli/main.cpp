@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
     aff::cli::rewrite_register(app, exit_code);
     aff::cli::stats_register(app, exit_code);
     debug_throw_register(app, exit_code);
+    aff::cli::model_register(app, exit_code);
+    aff::cli::preprocess_register(app, exit_code);
+    aff::cli::tokenize_register(app, exit_code);
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
