@@ -339,4 +339,22 @@ def infer_model_that_is_not_a_checkpoint():
     assert p.returncode != 0 and "config.json" in p.stderr, p.stderr
 
 
+@case
+def engine_takes_a_checkpoint_folder_as_its_reasoner():
+    data, ids = small_dataset("ds_engine", 2)
+    cfg = os.path.join(WORK, "engine_local.json")
+    shutil.rmtree(os.path.join(WORK, "engine_local"), ignore_errors=True)
+    json.dump({"format": "affordance-studio/engine", "version": 1, "work_dir": "engine_local",
+               "infer": {"model": os.path.relpath(TINY, WORK), "max_tokens": 4, "batch": 2},
+               "segment": {"segmenter": "grabcut", "threads": 1}, "judge": {"policy": "accept=7,reject=3"}},
+              open(cfg, "w"))
+    p = run("engine", "--data", data, "--config", cfg)
+    assert p.returncode == 0, p.stderr[-1500:]
+    pred = [json.loads(l) for l in open(os.path.join(WORK, "engine_local", "predictions.jsonl"))]
+    assert [l["id"] for l in pred] == ids and all(l["source"] == "model" and l["coords"] == "model840" for l in pred)
+    assert all(l["model"] == TINY for l in pred), [l["model"] for l in pred]
+    summ = json.load(open(os.path.join(WORK, "engine_local", "summary.json")))
+    assert [s["step"] for s in summ["steps"]][0] == "infer" and summ["infer"]["lines"] == 2, summ["infer"]
+
+
 finish()
