@@ -744,9 +744,13 @@ result<std::vector<generation>> qwen_model::generate(const std::vector<prompt_in
         m.rope_index(ids, mask, images, pos, deltas);
         const int64_t Lmax = Lp + o.max_new_tokens;
         std::vector<int64_t> flat_mask;
-        Tensor mask_t = torch::zeros({B, Lmax}, torch::kBool);
-        for (int64_t b = 0; b < B; ++b)
-            for (int64_t l = 0; l < Lp; ++l) mask_t[b][l] = bool(mask[size_t(b)][size_t(l)]);
+        std::vector<int64_t> flat_ids;
+        for (int64_t b = 0; b < B; ++b) {
+            flat_mask.insert(flat_mask.end(), mask[size_t(b)].begin(), mask[size_t(b)].end());
+            flat_mask.insert(flat_mask.end(), size_t(o.max_new_tokens), 0);
+            flat_ids.insert(flat_ids.end(), ids[size_t(b)].begin(), ids[size_t(b)].end());
+        }
+        Tensor mask_t = torch::tensor(flat_mask, torch::kInt64).view({B, Lmax}).to(torch::kBool);
         // allowed[b, q, j] = key j is not padding and j <= q; a padding query may see itself (no NaN rows).
         auto allowed_for = [&](int64_t q0, int64_t Lq, int64_t Lk) {
             Tensor keys = mask_t.narrow(1, 0, Lk).view({B, 1, 1, Lk});
@@ -754,9 +758,7 @@ result<std::vector<generation>> qwen_model::generate(const std::vector<prompt_in
             Tensor kj = torch::arange(0, Lk, torch::kInt64).view({1, 1, 1, Lk});
             return ((keys & (kj <= qi)) | (kj == qi)).to(m.device);
         };
-        Tensor ids_t = torch::empty({B, Lp}, torch::kInt64);
-        for (int64_t b = 0; b < B; ++b)
-            for (int64_t l = 0; l < Lp; ++l) ids_t[b][l] = ids[size_t(b)][size_t(l)];
+        Tensor ids_t = torch::tensor(flat_ids, torch::kInt64).view({B, Lp});
         Tensor embeds = m.embed_inputs(ids_t, images);  // prompt embeddings (vision run once)
 
         impl::kv_cache cache;
