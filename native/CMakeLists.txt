@@ -43,6 +43,9 @@ target_link_libraries(aff_native PRIVATE opencv_core opencv_imgproc)
 # The GrabCut steps themselves: aff_grabcut (shared/grabcut), the library the browser studio links too.
 target_link_libraries(aff_native PUBLIC aff_grabcut)
 
+# Tasks (tasks/<verb>.h: what a command does, callable in-process) and the CLI's shared pieces (cli/cli.h).
+target_sources(aff_native PRIVATE cli/cli.cpp tasks/eval.cpp tasks/segment.cpp)
+
 # `affordance stats`: the dataset figures (word frequencies, instruction lengths) as SVG.
 target_sources(aff_native PRIVATE cli/stats_cmd.cpp)
 
