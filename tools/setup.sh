@@ -36,6 +36,8 @@ pkgs+=(libcpp-httplib-dev libcurl4-openssl-dev)
 pkgs+=(libglfw3-dev libgl-dev xvfb xauth)
 # Dear ImGui's full sources (core + backends) come from `apt-get source imgui` (below): dpkg-dev.
 pkgs+=(dpkg-dev)
+# strace: the engine_inprocess suite traces `affordance engine` to show it starts no process of its own.
+pkgs+=(strace)
 if [ "$want_wasm" = 1 ]; then
   # WebAssembly build and its test runner; Debian's Chromium for the browser tests (playwright-core).
   pkgs+=(emscripten nodejs chromium)

@@ -11,6 +11,13 @@
 #include "aff/status.h"
 #include "tasks/progress.h"
 
+namespace aff::tasks {
+struct eval_options;
+struct eval_report;
+struct segment_options;
+struct segment_report;
+}  // namespace aff::tasks
+
 namespace aff::cli {
 
 // "error: <error_string>" on stderr.
@@ -26,6 +33,11 @@ public:
 private:
     bool tty_ = false;
 };
+
+// What `affordance eval` / `affordance segment` print after their task (cli/eval_cmd.cpp,
+// cli/segment_cmd.cpp); the engine loop prints the same after running the tasks in-process.
+void eval_print_report(const tasks::eval_options& o, const tasks::eval_report& r);
+void segment_print_summary(const tasks::segment_options& o, const tasks::segment_report& r);
 
 // The exit code of a failed task: 2 for a usage failure (an option value), else 1.
 inline int task_exit_code(const tasks::progress& p) { return p.usage() ? 2 : 1; }

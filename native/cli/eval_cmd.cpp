@@ -13,10 +13,7 @@ namespace aff::cli {
 
 namespace {
 
-struct eval_cli_options {
-    tasks::eval_options task;
-    int list_missing = 10;
-};
+constexpr int list_missing = 10;  // missing ids named in the note
 
 void eval_print_table(const tasks::eval_options& o, const tasks::eval_report& r, FILE* table) {
     const seg_metrics& m = r.metrics;
@@ -53,25 +50,11 @@ void eval_print_table(const tasks::eval_options& o, const tasks::eval_report& r,
     std::fflush(table);
 }
 
-int run_eval(const eval_cli_options& co) {
-    const tasks::eval_options& o = co.task;
+int run_eval(const tasks::eval_options& o) {
     stderr_progress p;
     result<tasks::eval_report> r = tasks::eval_run(o, p);
     if (!r) return task_exit_code(p);
-    const bool json_stdout = o.json_out == "-";
-    eval_print_table(o, *r, json_stdout ? stderr : stdout);
-    const std::vector<std::string>& missing = r->missing_ids;
-    if (!missing.empty()) {
-        std::fprintf(stderr, "note: %zu sample(s) have no prediction and count as IoU 0:", missing.size());
-        for (size_t i = 0; i < missing.size() && int(i) < co.list_missing; ++i)
-            std::fprintf(stderr, " %s", missing[i].c_str());
-        if (int(missing.size()) > co.list_missing) std::fprintf(stderr, " ...");
-        std::fprintf(stderr, "\n");
-    }
-    if (json_stdout) {
-        const std::string text = r->json.dump(2) + "\n";
-        std::fwrite(text.data(), 1, text.size(), stdout);
-    }
+    eval_print_report(o, *r);
     if (status w = tasks::eval_write(o, *r); !w) {
         print_error(w.error());
         return 1;
@@ -81,9 +64,27 @@ int run_eval(const eval_cli_options& co) {
 
 }  // namespace
 
+// The table (stdout, or stderr when the JSON goes to stdout), the note on missing samples, and the
+// JSON itself for --json -.
+void eval_print_report(const tasks::eval_options& o, const tasks::eval_report& r) {
+    const bool json_stdout = o.json_out == "-";
+    eval_print_table(o, r, json_stdout ? stderr : stdout);
+    const std::vector<std::string>& missing = r.missing_ids;
+    if (!missing.empty()) {
+        std::fprintf(stderr, "note: %zu sample(s) have no prediction and count as IoU 0:", missing.size());
+        for (size_t i = 0; i < missing.size() && int(i) < list_missing; ++i)
+            std::fprintf(stderr, " %s", missing[i].c_str());
+        if (int(missing.size()) > list_missing) std::fprintf(stderr, " ...");
+        std::fprintf(stderr, "\n");
+    }
+    if (json_stdout) {
+        const std::string text = r.json.dump(2) + "\n";
+        std::fwrite(text.data(), 1, text.size(), stdout);
+    }
+}
+
 void eval_register(CLI::App& app, int& exit_code) {
-    auto co = std::make_shared<eval_cli_options>();
-    tasks::eval_options* o = &co->task;
+    auto o = std::make_shared<tasks::eval_options>();
     CLI::App* c = app.add_subcommand("eval", "Score predictions against a dataset: gIoU, cIoU, P@50, P@50:95 (+ KLD, SIM, NSS)");
     c->add_option("--data", o->data, "Dataset folder (with samples.jsonl)")->required();
     c->add_option("--pred", o->pred, "Predictions JSONL (id, masks as COCO RLE)")->required();
@@ -98,7 +99,7 @@ void eval_register(CLI::App& app, int& exit_code) {
     c->add_flag("--allow-empty", o->allow_empty,
                 "Score an empty dataset or predictions file with a warning (default: an error, exit 1)");
     c->add_option("--threads", o->threads, "Worker threads (default: all cores)");
-    c->callback([co, &exit_code] { exit_code = run_eval(*co); });
+    c->callback([o, &exit_code] { exit_code = run_eval(*o); });
 }
 
 }  // namespace aff::cli

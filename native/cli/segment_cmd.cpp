@@ -15,6 +15,21 @@ namespace aff::cli {
 
 namespace {
 
+int run_segment(const tasks::segment_options& o) {
+    stderr_progress p;
+    result<tasks::segment_report> r = tasks::segment_run(o, p);
+    if (!r) return task_exit_code(p);
+    segment_print_summary(o, *r);
+    if (r->failed > 0 && !o.skip_bad) {
+        std::fprintf(stderr, "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
+                             "(pass --skip-bad to accept that and exit 0)\n", (long long)r->failed);
+        return 1;
+    }
+    return 0;
+}
+
+}  // namespace
+
 void segment_print_summary(const tasks::segment_options& o, const tasks::segment_report& r) {
     std::fprintf(
         stderr,
@@ -40,21 +55,6 @@ void segment_print_summary(const tasks::segment_options& o, const tasks::segment
             "reverse): check the lines' 'coords' / 'items_coords'\n",
             (long long)r.off_image);
 }
-
-int run_segment(const tasks::segment_options& o) {
-    stderr_progress p;
-    result<tasks::segment_report> r = tasks::segment_run(o, p);
-    if (!r) return task_exit_code(p);
-    segment_print_summary(o, *r);
-    if (r->failed > 0 && !o.skip_bad) {
-        std::fprintf(stderr, "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
-                             "(pass --skip-bad to accept that and exit 0)\n", (long long)r->failed);
-        return 1;
-    }
-    return 0;
-}
-
-}  // namespace
 
 void segment_register(CLI::App& app, int& exit_code) {
     auto o = std::make_shared<tasks::segment_options>();

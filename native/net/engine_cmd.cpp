@@ -9,7 +9,6 @@
 // (score, queue, summary) are rewritten atomically from their inputs. A rerun after a kill or a failure
 // therefore redoes only what was not finished.
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
@@ -22,11 +21,14 @@
 #include "aff/dataset.h"
 #include "aff/geometry.h"
 #include "aff/reward.h"
+#include "cli/cli.h"
 #include "cli/commands.h"
 #include "io/dataset_io.h"
 #include "io/files.h"
 #include "net/infer_run.h"
 #include "net/net_common.h"
+#include "tasks/eval.h"
+#include "tasks/segment.h"
 
 namespace aff::net {
 
@@ -141,28 +143,6 @@ result<engine_config> config_load(const std::string& path) {
     return c;
 }
 
-// Runs this executable with `args` (stdout and stderr inherited); the exit code.
-int run_self(const std::vector<std::string>& args) {
-    const std::string exe = self_exe();
-    std::vector<char*> argv;
-    argv.push_back(const_cast<char*>(exe.c_str()));
-    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-    argv.push_back(nullptr);
-    std::fflush(stderr);
-    std::fflush(stdout);
-    const pid_t pid = ::fork();
-    if (pid < 0) return 127;
-    if (pid == 0) {
-        ::execv(exe.c_str(), argv.data());
-        std::fprintf(stderr, "error: cannot run %s\n", exe.c_str());
-        ::_exit(127);
-    }
-    int st = 0;
-    while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : 128 + (WIFSIGNALED(st) ? WTERMSIG(st) : 0);
-}
-
 double mtime(const std::string& p) {
     struct stat s;
     if (::stat(p.c_str(), &s) != 0) return -1;
@@ -274,7 +254,7 @@ int run_engine(const std::string& data, const std::string& config_path, const st
                             {"retries", r->http.retries}};
     }
 
-    // 2. segment (a subprocess of this executable: its own resume, threads and progress).
+    // 2. segment (the segment task in-process: its own resume, threads and progress).
     {
         auto t = clock_type::now();
         step_report s{"segment", "", f_seg, "segmenter " + c.segmenter};
@@ -283,12 +263,18 @@ int run_engine(const std::string& data, const std::string& config_path, const st
             s.status = "done before";
         } else {
             std::fprintf(stderr, "engine: [2/6] segment (%s)\n", c.segmenter.c_str());
-            std::vector<std::string> a = {"segment", "--data", data, "--pred", f_pred, "--segmenter", c.segmenter,
-                                          "--out", f_seg, "--skip-bad"};
-            if (c.segment_threads > 0) a.insert(a.end(), {"--threads", std::to_string(c.segment_threads)});
-            if (!c.segment_cache.empty()) a.insert(a.end(), {"--cache", c.segment_cache});
-            const int rc = run_self(a);
-            if (rc != 0) return fail("segment", "`affordance segment` exited with " + std::to_string(rc));
+            tasks::segment_options so;
+            so.data = data;
+            so.pred = f_pred;
+            so.spec = c.segmenter;
+            so.out = f_seg;
+            so.skip_bad = true;
+            so.threads = std::max(0, c.segment_threads);
+            so.cache = c.segment_cache;
+            cli::stderr_progress sp;
+            result<tasks::segment_report> sr = tasks::segment_run(so, sp);
+            if (!sr) return fail("segment", "the segment task failed: " + sr.error().message);
+            cli::segment_print_summary(so, *sr);
             s.status = "ran";
         }
         result<std::vector<ojson>> seg = read_lines(f_seg);
@@ -301,7 +287,7 @@ int run_engine(const std::string& data, const std::string& config_path, const st
         steps.push_back(s);
     }
 
-    // 3. eval, where GT masks exist (a subprocess; cheap, always rerun).
+    // 3. eval, where GT masks exist (the eval task in-process; cheap, always rerun).
     bool have_gt = false, have_gt_boxes = false;
     for (const sample& s : ds->samples) {
         have_gt |= !s.gt_masks.empty();
@@ -317,9 +303,20 @@ int run_engine(const std::string& data, const std::string& config_path, const st
             summary["metrics"] = nullptr;
         } else {
             std::fprintf(stderr, "engine: [3/6] eval\n");
-            const int rc = run_self({"eval", "--data", data, "--pred", f_seg, "--json", f_eval, "--per-sample", f_per,
-                                     "--empty-both", c.empty_both});
-            if (rc != 0) return fail("eval", "`affordance eval` exited with " + std::to_string(rc));
+            tasks::eval_options eo;
+            eo.data = data;
+            eo.pred = f_seg;
+            eo.json_out = f_eval;
+            eo.per_sample_out = f_per;
+            eo.empty_both = c.empty_both;
+            cli::stderr_progress ep;
+            result<tasks::eval_report> er = tasks::eval_run(eo, ep);
+            if (!er) return fail("eval", "the eval task failed: " + er.error().message);
+            cli::eval_print_report(eo, *er);
+            if (status w = tasks::eval_write(eo, *er); !w) {
+                print_error(w.error());
+                return fail("eval", "its output cannot be written");
+            }
             s.status = "ran";
             result<std::string> et = native::file_read(f_eval);
             if (et) summary["metrics"] = ojson::parse(*et, nullptr, false);
