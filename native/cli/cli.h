@@ -1,11 +1,14 @@
-// cli.h - the pieces every `affordance` command shares: printing an error, the exit code of a failed
-// task, and the stderr reporter that turns a task's progress (tasks/progress.h) into the lines a person sees.
+// cli.h - the pieces every `affordance` command shares: printing an error, JSON numbers, the exit code
+// of a failed task, and the stderr reporter that turns a task's progress (tasks/progress.h) into the lines a person sees.
 //
 // Use: a command file (cli/<verb>_cmd.cpp) registers its CLI11 options, fills the task's options, runs
 // the task with a stderr_progress, prints the report, and returns the exit code (task_exit_code()).
 #pragma once
 
+#include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <string>
 
 #include "aff/status.h"
@@ -19,6 +22,13 @@ struct segment_report;
 }  // namespace aff::tasks
 
 namespace aff::cli {
+
+// An integral value as a JSON integer (3.0 is written 3), any other value (fractions, inf, nan, beyond
+// +-9e15) as the double.
+inline nlohmann::ordered_json json_num(double v) {
+    if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9e15) return int64_t(v);
+    return v;
+}
 
 // "error: <error_string>" on stderr.
 void print_error(const error& e);

@@ -32,6 +32,7 @@
 #include "aff/rle.h"
 #include "aff/segmenter.h"
 #include "backends/segmenters.h"
+#include "cli/cli.h"
 #include "cli/commands.h"
 #include "io/dataset_io.h"
 #include "io/dataset_writer.h"
@@ -50,18 +51,9 @@ struct derive_options {
     bool per_mask = false, quiet = false, copy_images = false;
 };
 
-void print_error(const error& e) {
-    std::fprintf(stderr, "error: %s\n", error_string(e).c_str());
-}
-
 bool walk_same(const std::string& a, const std::string& b) {
     std::error_code ec;
     return std::filesystem::exists(a, ec) && std::filesystem::equivalent(a, b, ec) && !ec;
-}
-
-ojson num(double v) {
-    if (v == std::floor(v) && std::fabs(v) < 9e15) return int64_t(v);
-    return v;
 }
 
 struct derived {
@@ -333,11 +325,11 @@ int run_derive(const derive_options& o) {
         const extent e{s.width, s.height};
         for (const box& b : d.boxes) {
             const box mb = box_original_to_model(b, e);
-            boxes.push_back({num(mb.x1), num(mb.y1), num(mb.x2), num(mb.y2)});
+            boxes.push_back({json_num(mb.x1), json_num(mb.y1), json_num(mb.x2), json_num(mb.y2)});
         }
         for (const point& p : d.points) {
             const point mp = point_original_to_model(p, e);
-            points.push_back({num(mp.x), num(mp.y)});
+            points.push_back({json_num(mp.x), json_num(mp.y)});
         }
         m840["boxes"] = boxes;
         m840["points"] = points;

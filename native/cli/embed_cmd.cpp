@@ -20,6 +20,7 @@
 
 #include "aff/image.h"
 #include "backends/ort_sam.h"
+#include "cli/cli.h"
 #include "cli/commands.h"
 #include "io/dataset_io.h"
 #include "io/embed_cache.h"
@@ -35,10 +36,6 @@ struct embed_opts {
     bool cuda = false;
     int64_t max_pixels = 100'000'000;
 };
-
-void print_error(const error& e) {
-    std::fprintf(stderr, "error: %s\n", error_string(e).c_str());
-}
 
 std::string duration_text(double s) {
     if (!(s >= 0) || s > 1e7) return "?";

@@ -28,6 +28,7 @@
 #include "aff/dataset.h"
 #include "aff/review.h"
 #include "aff/rle.h"
+#include "cli/cli.h"
 #include "cli/commands.h"
 #include "io/dataset_io.h"
 #include "io/dataset_writer.h"
@@ -41,10 +42,7 @@ namespace {
 namespace fs = std::filesystem;
 using ojson = nlohmann::ordered_json;
 
-ojson num(double v) {
-    if (v == double(int64_t(v)) && v > -9e15 && v < 9e15) return int64_t(v);
-    return v;
-}
+using cli::json_num;
 
 ojson rle_object(const rle& r) {
     ojson o;
@@ -133,7 +131,7 @@ result<std::vector<item>> items_of(const sample& s, const record& rec) {
 std::string solution_string(const std::vector<item>& items, extent img) {
     std::string s = "[";
     auto n = [](double v) {
-        ojson j = num(v);
+        ojson j = json_num(v);
         return j.dump();
     };
     for (size_t i = 0; i < items.size(); ++i) {
@@ -525,7 +523,7 @@ result<export_report> export_dataset(const export_options& o) {
             a["category_id"] = cat_id[labels[r]];
             a["segmentation"] = rle_object(recs[r].merged);
             a["area"] = rle_area(recs[r].merged);
-            a["bbox"] = {num(bb.x), num(bb.y), num(bb.w), num(bb.h)};
+            a["bbox"] = {json_num(bb.x), json_num(bb.y), json_num(bb.w), json_num(bb.h)};
             a["iscrowd"] = 0;
             a["sample_id"] = s.id;
             a["instruction"] = s.instruction;
@@ -536,12 +534,12 @@ result<export_report> export_dataset(const export_options& o) {
             const bool own_gt = !recs[r].pred && !recs[r].fixed;  // a fixed mask no longer matches the GT boxes
             if (own_gt && !s.gt_boxes.empty()) {
                 ojson b = ojson::array();
-                for (const box& x : s.gt_boxes) b.push_back({num(x.x1), num(x.y1), num(x.x2), num(x.y2)});
+                for (const box& x : s.gt_boxes) b.push_back({json_num(x.x1), json_num(x.y1), json_num(x.x2), json_num(x.y2)});
                 a["gt_boxes"] = b;
             }
             if (own_gt && !s.gt_points.empty()) {
                 ojson b = ojson::array();
-                for (const point& x : s.gt_points) b.push_back({num(x.x), num(x.y)});
+                for (const point& x : s.gt_points) b.push_back({json_num(x.x), json_num(x.y)});
                 a["gt_points"] = b;
             }
             anns.push_back(std::move(a));
@@ -606,7 +604,7 @@ result<export_report> export_dataset(const export_options& o) {
                 l["img_height"] = s.height;
                 l["img_width"] = s.width;
                 ojson b = ojson::array();
-                for (const item& it : items) b.push_back({num(it.b.x1), num(it.b.y1), num(it.b.x2), num(it.b.y2)});
+                for (const item& it : items) b.push_back({json_num(it.b.x1), json_num(it.b.y1), json_num(it.b.x2), json_num(it.b.y2)});
                 l["bboxes"] = b;
             }
             main_text += l.dump() + "\n";

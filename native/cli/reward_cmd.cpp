@@ -10,6 +10,7 @@
 #include "aff/grpo.h"
 #include "aff/response.h"
 #include "aff/reward.h"
+#include "cli/cli.h"
 #include "cli/commands.h"
 #include "io/files.h"
 #include "io/similarity_io.h"
@@ -29,8 +30,6 @@ struct row {
     std::string response, solution, aff_name;
     int64_t line_no = 0;
 };
-
-void print_error(const error& e) { std::fprintf(stderr, "error: %s\n", error_string(e).c_str()); }
 
 error line_error(const std::string& file, int64_t line, errc code, const std::string& msg, const std::string& field) {
     error e = make_error(code, msg, field);
