@@ -1,4 +1,5 @@
-// `affordance validate`: checks a dataset folder (format v1, docs/formats.md) and prints a summary a
+// validate.cpp - the validate task (tasks/validate.h; `affordance validate` is cli/validate_cmd.cpp):
+// checks a dataset folder (format v1, docs/formats.md) and prints a summary a
 // person can act on: each kind of problem with its count, its first few lines/ids, and what to do.
 //
 // Errors (exit 1): lines that do not parse (bad JSON, missing fields, invalid RLE, mask sizes that
@@ -16,24 +17,19 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "tasks/validate.h"
+
 #include "aff/dataset.h"
 #include "aff/image.h"
 #include "aff/rle.h"
-#include "cli/commands.h"
 #include "importers/walk.h"
 #include "io/files.h"
 
-namespace aff::cli {
+namespace aff::tasks {
 
 namespace {
 
 using ojson = nlohmann::ordered_json;
-
-struct validate_options {
-    std::string data, json_out;
-    int examples = 5;
-    int threads = 0;
-};
 
 enum class severity { error, warning };
 
@@ -184,14 +180,24 @@ std::vector<problem> check_sample(const std::string& dir, const sample& s, const
     return out;
 }
 
-int run_validate(const validate_options& o) {
-    if (!native::dir_exists(o.data)) {
-        std::fprintf(stderr, "error: %s: dataset folder not found (expected a folder with samples.jsonl)\n",
-                     o.data.c_str());
-        return 1;
-    }
+// Emits a failure that is printed as it is (no position or code) and returns it.
+error fail_plain(progress& p, errc code, const std::string& what) {
+    p.emit(progress::kind::error, "error: " + what + "\n");
+    return make_error(code, what);
+}
+
+struct parsed {
+    sample s;
+    int64_t line;
+};
+
+// Parses dataset.json and samples.jsonl: the samples that parse, and the problems of those that do not.
+status validate_parse(const validate_options& o, progress& p, std::vector<parsed>& samples,
+                      std::vector<problem>& problems, int64_t& lines) {
+    if (!native::dir_exists(o.data))
+        return fail_plain(p, errc::io_error,
+                          o.data + ": dataset folder not found (expected a folder with samples.jsonl)");
     const std::string manifest = native::path_join(o.data, "dataset.json");
-    std::vector<problem> problems;
     if (native::file_exists(manifest)) {
         result<std::string> text = native::file_read(manifest);
         auto j = text ? nlohmann::json::parse(*text, nullptr, false) : nlohmann::json();
@@ -199,29 +205,21 @@ int run_validate(const validate_options& o) {
             problems.push_back({"bad_line", "dataset.json: not a JSON object"});
         } else if (j.contains("version") && j["version"].is_number_integer() &&
                    j["version"].get<int>() > dataset_format_version) {
-            std::fprintf(
-                stderr,
-                "error: %s: dataset format version %d is newer than this tool's (%d): update affordance\n",
-                manifest.c_str(), j["version"].get<int>(), dataset_format_version);
-            return 1;
+            return fail_plain(p, errc::unsupported,
+                              manifest + ": dataset format version " + std::to_string(j["version"].get<int>()) +
+                                  " is newer than this tool's (" + std::to_string(dataset_format_version) +
+                                  "): update affordance");
         }
     }
     const std::string path = native::path_join(o.data, "samples.jsonl");
     result<std::string> text = native::file_read(path);
     if (!text) {
-        std::fprintf(stderr, "error: %s\n", error_string(text.error()).c_str());
-        std::fprintf(
-            stderr,
-            "a dataset folder holds samples.jsonl (docs/formats.md); `affordance import` writes one\n");
-        return 1;
+        p.error(text.error());
+        p.emit(progress::kind::hint,
+               "a dataset folder holds samples.jsonl (docs/formats.md); `affordance import` writes one\n");
+        return text.error();
     }
-    struct parsed {
-        sample s;
-        int64_t line;
-    };
-    std::vector<parsed> samples;
     std::map<std::string, int64_t> first_line;
-    int64_t lines = 0;
     native::for_each_line(*text, [&](int64_t line_no, std::string_view line) {
         ++lines;
         result<sample> s = sample_parse(line);
@@ -241,19 +239,22 @@ int run_validate(const validate_options& o) {
         samples.push_back({std::move(s.value()), line_no});
         return true;
     });
+    return ok();
+}
 
+// The file checks of every sample, on worker threads (one worker per 8 samples at most); the problems in
+// sample order.
+void validate_check(const validate_options& o, const std::vector<parsed>& samples, std::vector<problem>& problems) {
     std::vector<std::vector<problem>> per(samples.size());
     const unsigned threads =
         o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
     std::atomic<size_t> next{0};
-    std::exception_ptr
-        first;  // an exception in a worker is rethrown after the join (main's handler reports it)
+    std::exception_ptr first;  // an exception in a worker is rethrown after the join (main's handler reports it)
     std::mutex first_mu;
     auto worker = [&] {
         try {
             for (size_t i; (i = next.fetch_add(1)) < samples.size();)
-                per[i] =
-                    check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
+                per[i] = check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
         } catch (...) {
             std::lock_guard<std::mutex> lk(first_mu);
             if (!first) first = std::current_exception();
@@ -267,84 +268,51 @@ int run_validate(const validate_options& o) {
     for (auto& t : pool) t.join();
     if (first) std::rethrow_exception(first);
     for (auto& v : per) problems.insert(problems.end(), v.begin(), v.end());
-
-    // Summary (on stderr when the JSON goes to stdout).
-    FILE* sum = o.json_out == "-" ? stderr : stdout;
-    std::map<std::string, std::vector<const problem*>> by_kind;
-    for (const problem& p : problems) by_kind[p.kind].push_back(&p);
-    int64_t errors = 0, warnings = 0;
-    std::fprintf(sum, "affordance validate: %s: %lld lines, %zu samples parsed\n", o.data.c_str(),
-                 (long long)lines, samples.size());
-    ojson report = ojson::object();
-    report["format"] = "affordance-studio/validate";
-    report["version"] = 1;
-    report["dataset"] = o.data;
-    report["lines"] = lines;
-    report["samples"] = samples.size();
-    ojson jp = ojson::array();
-    for (severity sev : {severity::error, severity::warning}) {
-        bool header = false;
-        for (const kind_info& k : kinds) {
-            if (k.sev != sev) continue;
-            auto it = by_kind.find(k.key);
-            if (it == by_kind.end()) continue;
-            const auto& list = it->second;
-            (sev == severity::error ? errors : warnings) += int64_t(list.size());
-            if (!header) {
-                std::fprintf(sum, "%s:\n", sev == severity::error ? "errors" : "warnings");
-                header = true;
-            }
-            std::fprintf(sum, "  %s: %zu\n", k.title, list.size());
-            ojson entry = ojson::object();
-            entry["kind"] = k.key;
-            entry["severity"] = sev == severity::error ? "error" : "warning";
-            entry["count"] = list.size();
-            ojson ex = ojson::array();
-            for (size_t i = 0; i < list.size() && int(i) < o.examples; ++i) {
-                std::fprintf(sum, "    %s\n", list[i]->where.c_str());
-                ex.push_back(list[i]->where);
-            }
-            if (int64_t(list.size()) > o.examples)
-                std::fprintf(sum, "    ... and %zu more\n", list.size() - size_t(o.examples));
-            std::fprintf(sum, "    what to do: %s\n", k.todo);
-            entry["examples"] = ex;
-            entry["todo"] = k.todo;
-            jp.push_back(entry);
-        }
-    }
-    report["errors"] = errors;
-    report["warnings"] = warnings;
-    report["problems"] = jp;
-    if (errors == 0 && warnings == 0)
-        std::fprintf(sum, "no problems found\n");
-    else
-        std::fprintf(sum, "%lld error(s), %lld warning(s): %s\n", (long long)errors, (long long)warnings,
-                     errors ? "fix the errors before eval/derive (exit 1)" : "usable as it is (exit 0)");
-    if (!o.json_out.empty()) {
-        const std::string t = report.dump(2) + "\n";
-        if (o.json_out == "-") {
-            std::fputs(t.c_str(), stdout);
-        } else if (status w = native::file_write_atomic(o.json_out, t); !w) {
-            std::fprintf(stderr, "error: %s\n", error_string(w.error()).c_str());
-            return 1;
-        }
-    }
-    return errors > 0 ? 1 : 0;
 }
 
 }  // namespace
 
-void validate_register(CLI::App& app, int& exit_code) {
-    auto o = std::make_shared<validate_options>();
-    CLI::App* c = app.add_subcommand(
-        "validate", "Check a dataset folder: images, sizes, masks, ids, boxes and points; exit 1 on errors");
-    c->add_option("--data", o->data, "Dataset folder (samples.jsonl)")->required();
-    c->add_option("--examples", o->examples, "How many examples to print per kind of problem (default 5)");
-    c->add_option(
-        "--json", o->json_out,
-        "Also write the report as JSON to this file ('-' = stdout, the summary then goes to stderr)");
-    c->add_option("--threads", o->threads, "Worker threads (default: all cores)");
-    c->callback([o, &exit_code] { exit_code = run_validate(*o); });
+result<validate_report> validate_run(const validate_options& o, progress& p) {
+    std::vector<parsed> samples;
+    std::vector<problem> problems;
+    validate_report r;
+    if (status st = validate_parse(o, p, samples, problems, r.lines); !st) return st.error();
+    validate_check(o, samples, problems);
+    r.samples = samples.size();
+
+    std::map<std::string, std::vector<const problem*>> by_kind;
+    for (const problem& q : problems) by_kind[q.kind].push_back(&q);
+    r.json = ojson::object();
+    r.json["format"] = "affordance-studio/validate";
+    r.json["version"] = 1;
+    r.json["dataset"] = o.data;
+    r.json["lines"] = r.lines;
+    r.json["samples"] = r.samples;
+    ojson jp = ojson::array();
+    for (severity sev : {severity::error, severity::warning}) {
+        for (const kind_info& k : kinds) {
+            if (k.sev != sev) continue;
+            auto it = by_kind.find(k.key);
+            if (it == by_kind.end()) continue;
+            validate_group g{k.key, k.title, k.todo, sev == severity::error, {}};
+            for (const problem* q : it->second) g.where.push_back(q->where);
+            (g.error ? r.errors : r.warnings) += int64_t(g.where.size());
+            ojson entry = ojson::object();
+            entry["kind"] = k.key;
+            entry["severity"] = g.error ? "error" : "warning";
+            entry["count"] = g.where.size();
+            ojson ex = ojson::array();
+            for (size_t i = 0; i < g.where.size() && int(i) < o.examples; ++i) ex.push_back(g.where[i]);
+            entry["examples"] = ex;
+            entry["todo"] = k.todo;
+            jp.push_back(entry);
+            r.groups.push_back(std::move(g));
+        }
+    }
+    r.json["errors"] = r.errors;
+    r.json["warnings"] = r.warnings;
+    r.json["problems"] = jp;
+    return r;
 }
 
-}  // namespace aff::cli
+}  // namespace aff::tasks
