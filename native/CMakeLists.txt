@@ -44,7 +44,7 @@ target_link_libraries(aff_native PRIVATE opencv_core opencv_imgproc)
 target_link_libraries(aff_native PUBLIC aff_grabcut)
 
 # Tasks (tasks/<verb>.h: what a command does, callable in-process) and the CLI's shared pieces (cli/cli.h).
-target_sources(aff_native PRIVATE cli/cli.cpp tasks/eval.cpp tasks/segment.cpp tasks/validate.cpp)
+target_sources(aff_native PRIVATE cli/cli.cpp tasks/eval.cpp tasks/segment.cpp tasks/validate.cpp tasks/derive.cpp)
 
 # `affordance stats`: the dataset figures (word frequencies, instruction lengths) as SVG.
 target_sources(aff_native PRIVATE cli/stats_cmd.cpp)

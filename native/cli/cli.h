@@ -5,13 +5,11 @@
 // the task with a stderr_progress, prints the report, and returns the exit code (task_exit_code()).
 #pragma once
 
-#include <cmath>
-#include <cstdint>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <string>
 
 #include "aff/status.h"
+#include "tasks/json_num.h"
 #include "tasks/progress.h"
 
 namespace aff::tasks {
@@ -23,12 +21,7 @@ struct segment_report;
 
 namespace aff::cli {
 
-// An integral value as a JSON integer (3.0 is written 3), any other value (fractions, inf, nan, beyond
-// +-9e15) as the double.
-inline nlohmann::ordered_json json_num(double v) {
-    if (std::isfinite(v) && v == std::floor(v) && std::fabs(v) < 9e15) return int64_t(v);
-    return v;
-}
+using tasks::json_num;  // tasks/json_num.h
 
 // "error: <error_string>" on stderr.
 void print_error(const error& e);

@@ -202,7 +202,9 @@ struct run_context {
     progress* p = nullptr;
 };
 
-// Segments one line; the worker's image is already set when `image_ok`.
+// Segments one line; the worker's image is already set when `image_ok`. Over 120 lines: moved unchanged
+// from the command (the byte-identical output was the point of this step); its parts (the items and their
+// space, the prompts, the masks, the output line) become functions next.
 line_result segment_line(const run_context& ctx, worker_state& ws, const work_line& w,
                          const std::optional<error>& image_error) {
     const segment_options& o = *ctx.o;
