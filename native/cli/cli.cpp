@@ -4,7 +4,9 @@
 
 namespace aff::cli {
 
-void print_error(const error& e) { std::fprintf(stderr, "error: %s\n", error_string(e).c_str()); }
+void print_error(const error& e) {
+    std::fprintf(stderr, "error: %s\n", error_string(e).c_str());
+}
 
 stderr_progress::stderr_progress() : tty_(::isatty(2) != 0) {}
 

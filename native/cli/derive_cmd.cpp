@@ -19,24 +19,27 @@ int run_derive(const tasks::derive_options& o) {
     const tasks::derive_report& r = *rr;
     std::fprintf(stderr, "affordance derive: %s -> %s (%s)\n", o.data.c_str(), r.out_dir.c_str(),
                  r.in_place ? "rewritten in place" : "new folder");
-    std::fprintf(stderr, "  samples %zu: boxes/points derived %lld (%s, %s), empty GT %lld, failed %lld, %.2f s\n",
+    std::fprintf(stderr,
+                 "  samples %zu: boxes/points derived %lld (%s, %s), empty GT %lld, failed %lld, %.2f s\n",
                  r.samples, (long long)r.derived, r.method_text.c_str(),
-                 o.per_mask ? "one per GT mask" : "one for the GT union", (long long)r.empty, (long long)r.failed,
-                 r.seconds);
+                 o.per_mask ? "one per GT mask" : "one for the GT union", (long long)r.empty,
+                 (long long)r.failed, r.seconds);
     if (r.filtered)
-        std::fprintf(stderr, "  filter %s, IoU >= %g: kept %zu, dropped %lld (written to %s)\n", r.segmenter.c_str(),
-                     o.min_iou, r.kept - size_t(r.failed), (long long)r.dropped,
+        std::fprintf(stderr, "  filter %s, IoU >= %g: kept %zu, dropped %lld (written to %s)\n",
+                     r.segmenter.c_str(), o.min_iou, r.kept - size_t(r.failed), (long long)r.dropped,
                      r.dropped > 0 ? r.dropped_path.c_str() : "-");
     for (const std::string& x : r.drop_examples) std::fprintf(stderr, "  dropped %s\n", x.c_str());
     if (r.empty > 0 && !r.filtered)
-        std::fprintf(stderr,
-                     "note: %lld sample(s) have an empty GT mask: no box or point (see `affordance validate`)\n",
-                     (long long)r.empty);
+        std::fprintf(
+            stderr,
+            "note: %lld sample(s) have an empty GT mask: no box or point (see `affordance validate`)\n",
+            (long long)r.empty);
     if (r.failed > 0) {
         std::fprintf(stderr, "error: %lld sample(s) could not be derived and were left unchanged:\n",
                      (long long)r.failed);
         for (const std::string& x : r.fail_examples) std::fprintf(stderr, "  %s\n", x.c_str());
-        std::fprintf(stderr, "fix them (run `affordance validate --data %s`) and run derive again\n", o.data.c_str());
+        std::fprintf(stderr, "fix them (run `affordance validate --data %s`) and run derive again\n",
+                     o.data.c_str());
         return 1;
     }
     return 0;

@@ -21,8 +21,10 @@ int run_segment(const tasks::segment_options& o) {
     if (!r) return task_exit_code(p);
     segment_print_summary(o, *r);
     if (r->failed > 0 && !o.skip_bad) {
-        std::fprintf(stderr, "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
-                             "(pass --skip-bad to accept that and exit 0)\n", (long long)r->failed);
+        std::fprintf(stderr,
+                     "segment: %lld sample(s) failed and were written as empty predictions with 'error' "
+                     "(pass --skip-bad to accept that and exit 0)\n",
+                     (long long)r->failed);
         return 1;
     }
     return 0;
@@ -40,7 +42,8 @@ void segment_print_summary(const tasks::segment_options& o, const tasks::segment
         r.lines, o.out.c_str(), r.segmenter.c_str(), r.prompts.c_str(), r.workers, r.workers == 1 ? "" : "s",
         r.seconds, (long long)r.items, (long long)r.segmented, (long long)r.clipped, (long long)r.invalid,
         (long long)r.off_image, (long long)r.fallbacks, (long long)r.no_answer, (long long)r.failed,
-        (long long)r.skipped_lines, r.resumed ? (" (resumed after " + std::to_string(r.resumed) + ")").c_str() : "");
+        (long long)r.skipped_lines,
+        r.resumed ? (" (resumed after " + std::to_string(r.resumed) + ")").c_str() : "");
     if (r.invalid > 0)
         std::fprintf(
             stderr,

@@ -1,5 +1,6 @@
-// derive.cpp - the derive task (tasks/derive.h; `affordance derive` is cli/derive_cmd.cpp): GT boxes and points from GT masks, the Seg-Zero data recipe Affordance-R1 trains on
-// (ref: docs/reference/affordance-r1.md section 3):
+// derive.cpp - the derive task (tasks/derive.h; `affordance derive` is cli/derive_cmd.cpp): GT boxes and
+// points from GT masks, the Seg-Zero data recipe Affordance-R1 trains on (ref:
+// docs/reference/affordance-r1.md section 3):
 //  - box: the tight inclusive bounds [xmin, ymin, xmax, ymax] of the sample's GT mask union;
 //  - point: the peak of the exact Euclidean distance transform inside the mask (default), or the
 //    centroid (--point centroid; it may lie outside the mask). The peak counts pixels outside the
@@ -126,14 +127,12 @@ void derive_filter(derive_ctx& c, const sample& s, const rle& uni, unsigned work
     image_segmenter& seg = *c.segs[worker];
     const std::string path = native::path_join(c.ds->dir, s.image);
     const bool same_image = c.seg_image[worker] == path;  // consecutive samples often share one
-    result<std::string> bytes =
-        same_image ? result<std::string>(std::string()) : native::file_read(path);
+    result<std::string> bytes = same_image ? result<std::string>(std::string()) : native::file_read(path);
     result<rgb_image> im =
-        same_image
-            ? result<rgb_image>(rgb_image{c.seg_size[worker].width, c.seg_size[worker].height, {}})
-        : bytes ? image_decode_rgb(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(),
-                                   400'000'000)
-                : result<rgb_image>(bytes.error());
+        same_image ? result<rgb_image>(rgb_image{c.seg_size[worker].width, c.seg_size[worker].height, {}})
+        : bytes
+            ? image_decode_rgb(reinterpret_cast<const uint8_t*>(bytes->data()), bytes->size(), 400'000'000)
+            : result<rgb_image>(bytes.error());
     c.seg_image[worker].clear();
     if (!im) {
         d.failed = true;
@@ -142,12 +141,9 @@ void derive_filter(derive_ctx& c, const sample& s, const rle& uni, unsigned work
         d.why = "image of sample '" + s.id + "': " + error_string(e);
     } else if (im->width != s.width || im->height != s.height) {
         d.failed = true;
-        d.why = path + ": image is " + std::to_string(im->width) + "x" +
-                std::to_string(im->height) + " but sample '" + s.id + "' says " +
-                std::to_string(s.width) + "x" + std::to_string(s.height);
-    } else if (status st = same_image
-                               ? ok()
-                               : seg.set_image(im->pixels.data(), im->width, im->height, path);
+        d.why = path + ": image is " + std::to_string(im->width) + "x" + std::to_string(im->height) +
+                " but sample '" + s.id + "' says " + std::to_string(s.width) + "x" + std::to_string(s.height);
+    } else if (status st = same_image ? ok() : seg.set_image(im->pixels.data(), im->width, im->height, path);
                !st) {
         d.failed = true;
         d.why = error_string(st.error());
@@ -192,8 +188,7 @@ void derive_one(derive_ctx& c, size_t i, unsigned worker) {
         d.failed = true;
         d.why = error_string(parts.error());
     } else {
-        result<rle> merged =
-            parts->empty() ? result<rle>(rle_empty(s.height, s.width)) : rle_merge(*parts);
+        result<rle> merged = parts->empty() ? result<rle>(rle_empty(s.height, s.width)) : rle_merge(*parts);
         if (!merged) {
             d.failed = true;
             d.why = "sample '" + s.id + "': " + error_string(merged.error());
@@ -254,7 +249,8 @@ status derive_methods(const derive_options& o, derive_ctx& c, progress& p) {
     else if (o.point == "centroid")
         c.method = point_method::centroid;
     else
-        return fail_usage(p, "--point must be 'peak' (distance-transform peak, the Seg-Zero recipe) or 'centroid'");
+        return fail_usage(
+            p, "--point must be 'peak' (distance-transform peak, the Seg-Zero recipe) or 'centroid'");
     if (o.border == "background")
         c.border = point_border::background;
     else if (o.border == "image-edge")
@@ -369,13 +365,15 @@ result<derive_report> derive_run(const derive_options& o, progress& p) {
     result<native::dataset> loaded = native::dataset_load(o.data);
     if (!loaded) {
         p.error(loaded.error());
-        p.emit(progress::kind::hint, "run `affordance validate --data " + o.data + "` for a list of every problem\n");
+        p.emit(progress::kind::hint,
+               "run `affordance validate --data " + o.data + "` for a list of every problem\n");
         return loaded.error();
     }
     native::dataset& ds = *loaded;
     c.ds = &ds;
     const size_t n = ds.samples.size();
-    unsigned threads = o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
+    unsigned threads =
+        o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
     if (c.spec && !native::segmenter_parallel_instances(*c.spec)) threads = 1;
     threads = std::min<unsigned>(threads, unsigned(std::max<size_t>(1, n)));
 
@@ -430,9 +428,10 @@ result<derive_report> derive_run(const derive_options& o, progress& p) {
     r.samples = n;
     r.kept = kept.size();
     r.filtered = c.spec.has_value();
-    r.method_text = c.method == point_method::centroid         ? "centroid"
-                    : c.border == point_border::background ? "distance-transform peak, outside the image is background"
-                                                           : "distance-transform peak, image edge not background";
+    r.method_text = c.method == point_method::centroid ? "centroid"
+                    : c.border == point_border::background
+                        ? "distance-transform peak, outside the image is background"
+                        : "distance-transform peak, image edge not background";
     r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return r;
 }

@@ -52,10 +52,9 @@ result<std::pair<native::dataset, native::prediction_set>> eval_load(const eval_
     // An empty dataset or predictions file gives metrics that mean nothing (all 0): say so.
     if (ds->samples.empty() || ps->preds.empty()) {
         const std::string what =
-            ds->samples.empty()
-                ? "the dataset " + o.data + " has no samples: there is nothing to score"
-                : "the predictions file " + o.pred + " has no predictions: every sample would " +
-                      "count as missing (IoU 0)";
+            ds->samples.empty() ? "the dataset " + o.data + " has no samples: there is nothing to score"
+                                : "the predictions file " + o.pred +
+                                      " has no predictions: every sample would " + "count as missing (IoU 0)";
         if (!o.allow_empty) {
             p.emit(progress::kind::error, "error: " + what + "\n");
             p.emit(progress::kind::hint, "check --data and --pred (pass --allow-empty to score it anyway)\n");
@@ -103,7 +102,8 @@ void eval_one(const eval_options& o, const native::dataset& ds, const native::pr
     r.gt_area = ev->gt_area;
     r.pred_area = ev->pred_area;
     if (!heat) return;
-    if (status st = rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (heat maps decode it)"); !st) {
+    if (status st = rle_check_decodable(s.height, s.width, "sample '" + s.id + "' (heat maps decode it)");
+        !st) {
         r.has_error = true;
         r.err = st.error();
         r.err.file = native::path_join(o.data, "samples.jsonl");
@@ -233,8 +233,7 @@ result<eval_report> eval_run(const eval_options& o, progress& p) {
     const size_t n = ds.samples.size();
     std::vector<sample_result> res(n);
     std::atomic<int64_t> skipped_in_eval{0};  // lines --skip-bad left out here (size mismatch, ...)
-    parallel_for(n, o.threads,
-                 [&](size_t i) { eval_one(o, ds, ps, heat, i, res[i], skipped_in_eval, p); });
+    parallel_for(n, o.threads, [&](size_t i) { eval_one(o, ds, ps, heat, i, res[i], skipped_in_eval, p); });
     for (const sample_result& r : res)
         if (r.has_error) return fail(p, r.err);
 

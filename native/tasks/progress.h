@@ -23,7 +23,7 @@
 namespace aff::tasks {
 
 class progress {
-public:
+  public:
     enum class kind { error, hint, skipped, warning, note, status };
 
     virtual ~progress() = default;
@@ -41,21 +41,21 @@ public:
     void usage_failure() { usage_ = true; }
     bool usage() const { return usage_; }
 
-private:
+  private:
     bool usage_ = false;
 };
 
 // Keeps every line, in order, for a caller that shows or checks them later (tasks emit from worker
 // threads too: emit() is locked).
 class progress_capture : public progress {
-public:
+  public:
     std::vector<std::pair<kind, std::string>> lines;
     void emit(kind k, const std::string& text) override {
         std::lock_guard<std::mutex> lk(mu_);
         lines.emplace_back(k, text);
     }
 
-private:
+  private:
     std::mutex mu_;
 };
 

@@ -1,6 +1,6 @@
-// segment.cpp - the segment task (tasks/segment.h; `affordance segment` is cli/segment_cmd.cpp): runs a segmenter (GrabCut, SAM, SAM 2) on the answer items of a predictions
-// file and writes the masks (docs/formats.md, "Segmented predictions"), so that `affordance eval`
-// scores the result directly.
+// segment.cpp - the segment task (tasks/segment.h; `affordance segment` is cli/segment_cmd.cpp): runs a
+// segmenter (GrabCut, SAM, SAM 2) on the answer items of a predictions file and writes the masks
+// (docs/formats.md, "Segmented predictions"), so that `affordance eval` scores the result directly.
 //
 // Flow: parse every input line first (bad lines fail the run, or are reported and left out with
 // --skip-bad); resume from OUT.partial when a killed run left one; group consecutive lines that share
@@ -42,7 +42,6 @@ namespace aff::tasks {
 namespace {
 
 using ojson = nlohmann::ordered_json;
-
 
 error at_line(error e, const std::string& file, int64_t line) {
     e.file = file;
@@ -604,11 +603,12 @@ result<std::vector<work_line>> segment_read_work(const segment_options& o, const
                                      "id"),
                           o.pred, n);
         } else if (auto d = seen.find(w->pred.id); d != seen.end()) {
-            bad = at_line(make_error(errc::duplicate_id,
-                                     "id '" + w->pred.id + "' was already given on line " +
-                                         std::to_string(d->second) + " (the first one is kept with --skip-bad)",
-                                     "id"),
-                          o.pred, n);
+            bad =
+                at_line(make_error(errc::duplicate_id,
+                                   "id '" + w->pred.id + "' was already given on line " +
+                                       std::to_string(d->second) + " (the first one is kept with --skip-bad)",
+                                   "id"),
+                        o.pred, n);
         } else {
             w->sample = it->second;
             seen.emplace(w->pred.id, n);
@@ -634,14 +634,15 @@ result<std::vector<work_line>> segment_read_work(const segment_options& o, const
 }
 
 // Nothing to segment, or nothing to prompt with: say so before any work.
-status segment_check_work(const segment_options& o, const native::dataset& ds, const std::vector<work_line>& work,
-                          progress& p) {
+status segment_check_work(const segment_options& o, const native::dataset& ds,
+                          const std::vector<work_line>& work, progress& p) {
     if (work.empty()) {
         const std::string what = o.pred.empty() ? "the dataset " + o.data + " has no samples"
                                                 : "no line of " + o.pred + " is left to segment";
         if (!o.allow_empty) {
             p.emit(progress::kind::error, "error: " + what + "\n");
-            p.emit(progress::kind::hint, "check --data and --pred (pass --allow-empty to write an empty output)\n");
+            p.emit(progress::kind::hint,
+                   "check --data and --pred (pass --allow-empty to write an empty output)\n");
             return make_error(errc::invalid_argument, what);
         }
         p.emit(progress::kind::warning, "warning: " + what + "\n");
@@ -653,8 +654,9 @@ status segment_check_work(const segment_options& o, const native::dataset& ds, c
             any = any || !s.gt_boxes.empty() || !s.gt_points.empty();
         }
         if (!any) {
-            const std::string what = "--gt-prompts: no GT boxes or points in " + o.data + ": run `affordance derive --data " +
-                                     o.data + "` first (it derives them from the GT masks)";
+            const std::string what = "--gt-prompts: no GT boxes or points in " + o.data +
+                                     ": run `affordance derive --data " + o.data +
+                                     "` first (it derives them from the GT masks)";
             p.emit(progress::kind::error, "error: " + what + "\n");
             return make_error(errc::invalid_argument, what);
         }
@@ -663,8 +665,9 @@ status segment_check_work(const segment_options& o, const native::dataset& ds, c
 }
 
 // Step 3: resume from OUT.partial (the lines already committed and their bytes), creating OUT's folder.
-result<std::pair<size_t, int64_t>> segment_resume(const segment_options& o, const std::vector<work_line>& work,
-                                                  const run_context& ctx, progress& p) {
+result<std::pair<size_t, int64_t>> segment_resume(const segment_options& o,
+                                                  const std::vector<work_line>& work, const run_context& ctx,
+                                                  progress& p) {
     const std::string partial_path = o.out + ".partial";
     const std::string dir = std::filesystem::path(o.out).parent_path().string();
     if (!dir.empty() && !native::dir_exists(dir)) {
@@ -676,7 +679,8 @@ result<std::pair<size_t, int64_t>> segment_resume(const segment_options& o, cons
     if (!rp) return fail(p, rp.error());
     char buf[64];
     std::snprintf(buf, sizeof buf, "%zu of %zu", rp->first, work.size());
-    p.emit(progress::kind::note, std::string("resuming: ") + buf + " lines are already in " + partial_path + "\n");
+    p.emit(progress::kind::note,
+           std::string("resuming: ") + buf + " lines are already in " + partial_path + "\n");
     return rp;
 }
 

@@ -206,9 +206,9 @@ status validate_parse(const validate_options& o, progress& p, std::vector<parsed
         } else if (j.contains("version") && j["version"].is_number_integer() &&
                    j["version"].get<int>() > dataset_format_version) {
             return fail_plain(p, errc::unsupported,
-                              manifest + ": dataset format version " + std::to_string(j["version"].get<int>()) +
-                                  " is newer than this tool's (" + std::to_string(dataset_format_version) +
-                                  "): update affordance");
+                              manifest + ": dataset format version " +
+                                  std::to_string(j["version"].get<int>()) + " is newer than this tool's (" +
+                                  std::to_string(dataset_format_version) + "): update affordance");
         }
     }
     const std::string path = native::path_join(o.data, "samples.jsonl");
@@ -244,17 +244,20 @@ status validate_parse(const validate_options& o, progress& p, std::vector<parsed
 
 // The file checks of every sample, on worker threads (one worker per 8 samples at most); the problems in
 // sample order.
-void validate_check(const validate_options& o, const std::vector<parsed>& samples, std::vector<problem>& problems) {
+void validate_check(const validate_options& o, const std::vector<parsed>& samples,
+                    std::vector<problem>& problems) {
     std::vector<std::vector<problem>> per(samples.size());
     const unsigned threads =
         o.threads > 0 ? unsigned(o.threads) : std::max(1u, std::thread::hardware_concurrency());
     std::atomic<size_t> next{0};
-    std::exception_ptr first;  // an exception in a worker is rethrown after the join (main's handler reports it)
+    std::exception_ptr
+        first;  // an exception in a worker is rethrown after the join (main's handler reports it)
     std::mutex first_mu;
     auto worker = [&] {
         try {
             for (size_t i; (i = next.fetch_add(1)) < samples.size();)
-                per[i] = check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
+                per[i] =
+                    check_sample(o.data, samples[i].s, "samples.jsonl:" + std::to_string(samples[i].line));
         } catch (...) {
             std::lock_guard<std::mutex> lk(first_mu);
             if (!first) first = std::current_exception();
