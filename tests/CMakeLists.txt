@@ -17,3 +17,4 @@ endif()
 if(NOT EMSCRIPTEN)
   add_subdirectory(cmake)
 endif()
+include(${CMAKE_SOURCE_DIR}/cmake/sanitizers.cmake)  # sanitizer builds: runtime options for every test

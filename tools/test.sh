@@ -2,12 +2,23 @@
 # Installs what is missing, builds native and wasm, and runs every test:
 # the engine's unit tests natively and as wasm under node, the CLI integration tests, and the
 # native-vs-wasm comparison. Prints a closing "N passed, N failed" line.
+#   tools/test.sh --asan   instead: the asan preset (AddressSanitizer + UBSan, build/asan) and the whole
+#                          native suite under it, with tools/sanitizers/ (CONTRIBUTING.md "Sanitizers");
+#                          the wasm build is made too, since native suites load its bundle.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+asan=0
+if [ "${1:-}" = --asan ]; then asan=1; fi
 start=$(date +%s)
 tools/setup.sh
 . tools/env.sh
-tools/build.sh all
+if [ "$asan" = 1 ]; then
+  tools/build.sh wasm
+  cmake --preset asan >/dev/null
+  cmake --build build/asan
+else
+  tools/build.sh all
+fi
 
 failed=0
 passed_total=0; failed_total=0
@@ -26,6 +37,12 @@ run_ctest() {  # run_ctest NAME DIR
   t=$(echo "$line" | sed -E 's/.* ([0-9]+) tests failed out of ([0-9]+).*/\2/')
   passed_total=$((passed_total + t - f)); failed_total=$((failed_total + f))
 }
+if [ "$asan" = 1 ]; then
+  run_ctest asan build/asan
+  echo "== done in $(( $(date +%s) - start )) s"
+  echo "all: ${passed_total} passed, ${failed_total} failed"
+  exit $failed
+fi
 run_ctest native build
 run_ctest wasm build/wasm
 
