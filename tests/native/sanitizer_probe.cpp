@@ -28,10 +28,11 @@ int leak() {
     return 0;
 }
 
-int signed_overflow() {
+volatile int g_result = 0;
+
+void signed_overflow() {
     int x = g_big;
-    x += 1;  // UB: signed overflow
-    return x == 0 ? 1 : 0;
+    g_result = x + 1;  // UB: signed overflow (stored, so the compiler cannot fold the sum away)
 }
 
 }  // namespace

@@ -178,8 +178,11 @@ if PROBE:
     def heap_overflow_fails():
         p = probe("heap-overflow")
         assert p.returncode != 0, f"exit 0 after a heap overflow; stderr: {p.stderr}"
-        assert "ERROR: AddressSanitizer: heap-buffer-overflow" in p.stderr, p.stderr
-        assert "sanitizer_probe.cpp" in p.stderr, f"no source line in the report: {p.stderr}"
+        # Either runtime may see it first: ASan's shadow memory, or UBSan's object-size check (gcc knows
+        # the array's size at -O1); both report the line.
+        assert ("ERROR: AddressSanitizer: heap-buffer-overflow" in p.stderr
+                or "with insufficient space for an object of type 'int'" in p.stderr), p.stderr
+        assert "sanitizer_probe.cpp:" in p.stderr, f"no source line in the report: {p.stderr}"
 
     @case
     def leak_fails():
