@@ -16,6 +16,7 @@ if [ "$asan" = 1 ]; then
   tools/build.sh wasm
   cmake --preset asan >/dev/null
   cmake --build build/asan
+  echo "== asan build done at $(( $(date +%s) - start )) s"
 else
   tools/build.sh all
 fi
