@@ -20,7 +20,9 @@ if _runtime and os.path.exists(_runtime):
     if "AFF_ASAN_PRELOAD_BEFORE" not in os.environ:
         _env = dict(os.environ)
         _before = os.environ.get("LD_PRELOAD", "")
-        _env["LD_PRELOAD"] = ":".join([_runtime] + ([_before] if _before else []))
+        # libstdc++ too: python does not link it, and ASan, set up before it is loaded, would find no
+        # __cxa_throw to forward to (a CHECK failure at the module's first C++ throw).
+        _env["LD_PRELOAD"] = ":".join([_runtime, "libstdc++.so.6"] + ([_before] if _before else []))
         _env["AFF_ASAN_PRELOAD_BEFORE"] = _before  # what the children get back
         _env["AFF_ASAN_OPTIONS_BEFORE"] = os.environ.get("ASAN_OPTIONS", "")
         _env["ASAN_OPTIONS"] = ":".join(x for x in (os.environ.get("ASAN_OPTIONS", ""), "detect_leaks=0") if x)
