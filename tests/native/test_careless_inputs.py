@@ -23,11 +23,13 @@ tmp = tempfile.mkdtemp(prefix="aff-careless-")
 U32 = 0xFFFFFFFF
 
 
-def run(*args, check=None, limit_as=None):
+def run(*args, check=None, limit_data=None):
+    # limit_data caps the process's data (heap and anonymous mappings: RLIMIT_DATA), not its address space:
+    # the CLI maps large shared libraries (libtorch, OpenCV) that an address-space cap would refuse to load.
     pre = None
-    if limit_as:
+    if limit_data:
         def pre():
-            resource.setrlimit(resource.RLIMIT_AS, (limit_as, limit_as))
+            resource.setrlimit(resource.RLIMIT_DATA, (limit_data, limit_data))
     p = subprocess.run([AFF, *args], capture_output=True, text=True, preexec_fn=pre, timeout=300)
     if check is not None:
         assert p.returncode == check, f"exit {p.returncode} (wanted {check}) for {args}\nstdout: {p.stdout}\nstderr: {p.stderr}"
@@ -230,10 +232,10 @@ def bug2_uncaught_exceptions_become_an_error_line_and_exit_1():
         assert p.stderr.startswith("error: affordance debug-throw") and words in p.stderr, (what, p.stderr)
     assert "debug-throw" not in run("--help").stdout
     # a real throwing path: a 16384 x 16384 mask (within the decode limit, 256 MiB) under a 192 MiB
-    # address-space limit: std::bad_alloc inside `mask to-png` -> one error line, exit 1 (before: 134)
+    # data limit: std::bad_alloc inside `mask to-png` -> one error line, exit 1 (before: 134)
     side = 16384
     r = {"size": [side, side], "counts": huge_counts([(0, False), (side * side, True)])}
-    p = run("mask", "to-png", "--rle", json.dumps(r), "--out", os.path.join(tmp, "m16k.png"), limit_as=192 << 20)
+    p = run("mask", "to-png", "--rle", json.dumps(r), "--out", os.path.join(tmp, "m16k.png"), limit_data=192 << 20)
     assert p.returncode == 1, (p.returncode, p.stderr)
     assert "ran out of memory" in p.stderr and "mask to-png" in p.stderr, p.stderr
 
