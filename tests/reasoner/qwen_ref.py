@@ -120,59 +120,22 @@ def load_checkpoint(model_dir):
 # Image processor (image_processing_qwen2_vl.py)
 
 
-def smart_resize(height, width, factor=28, min_pixels=56 * 56, max_pixels=14 * 14 * 4 * 1280):
-    """smart_resize: round each side to a multiple of factor (Python's round: half to even), then scale
-    down (floor) above max_pixels or up (ceil) below min_pixels, keeping the aspect ratio."""
-    if height < factor or width < factor:
-        raise ValueError(f"height {height} or width {width} is smaller than the factor {factor}")
-    if max(height, width) / min(height, width) > 200:
-        raise ValueError(f"aspect ratio {max(height, width) / min(height, width)} is above 200")
-    h_bar = round(height / factor) * factor
-    w_bar = round(width / factor) * factor
-    if h_bar * w_bar > max_pixels:
-        beta = math.sqrt((height * width) / max_pixels)
-        h_bar = math.floor(height / beta / factor) * factor
-        w_bar = math.floor(width / beta / factor) * factor
-    elif h_bar * w_bar < min_pixels:
-        beta = math.sqrt(min_pixels / (height * width))
-        h_bar = math.ceil(height * beta / factor) * factor
-        w_bar = math.ceil(width * beta / factor) * factor
-    return h_bar, w_bar
+# One transcription of the processor serves every test: tests/native/qwen_processor_ref.py (checked bit for
+# bit against `affordance preprocess` by test_image_processor.py, config spellings included).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "native"))
+import qwen_processor_ref as _processor_ref  # noqa: E402
+
+smart_resize = _processor_ref.smart_resize
 
 
 def process_image(path, pp):
-    """Qwen2VLImageProcessor._preprocess for one still image: RGB, PIL resize (resample from the config,
-    BICUBIC = 3) to smart_resize's size, rescale (float64 multiply, then float32), normalise in float32,
-    CHW, repeat to temporal_patch_size frames, and flatten to rows (t, h-block, w-block, h-in, w-in) x
-    columns (c, t, py, px). Returns (pixel_values float32 [N, C*T*P*P], (grid_t, grid_h, grid_w))."""
+    """Qwen2VLImageProcessor._preprocess for one still image (see qwen_processor_ref.preprocess).
+    Returns (pixel_values float32 [N, C*T*P*P], (grid_t, grid_h, grid_w))."""
     from PIL import Image
     img = Image.open(path)
     img.load()
-    if img.mode != "RGB":  # image_transforms.convert_to_rgb: PIL's convert("RGB"), which drops alpha (the
-        img = img.convert("RGB")  # white compositing is only in some models' own copies, e.g. idefics2)
-    patch = pp.get("patch_size", 14)
-    merge = pp.get("merge_size", 2)
-    tps = pp.get("temporal_patch_size", 2)
-    size = pp.get("size") or {}
-    min_pixels = pp.get("min_pixels", size.get("shortest_edge", 56 * 56))
-    max_pixels = pp.get("max_pixels", size.get("longest_edge", 28 * 28 * 1280))
-    w, h = img.size
-    rh, rw = smart_resize(h, w, factor=patch * merge, min_pixels=min_pixels, max_pixels=max_pixels)
-    if (rw, rh) != (w, h):
-        img = img.resize((rw, rh), resample=pp.get("resample", 3))
-    x = np.asarray(img, dtype=np.uint8)  # HWC
-    scale = pp.get("rescale_factor", 1 / 255)
-    x = (x.astype(np.float64) * scale).astype(np.float32)  # image_transforms.rescale
-    mean = np.asarray(pp.get("image_mean", [0.48145466, 0.4578275, 0.40821073]), dtype=np.float32)
-    std = np.asarray(pp.get("image_std", [0.26862954, 0.26130258, 0.27577711]), dtype=np.float32)
-    x = (x - mean) / std  # image_transforms.normalize, in the image's float32
-    x = x.transpose(2, 0, 1)  # CHW
-    frames = np.broadcast_to(x[None], (tps,) + x.shape)  # one image repeated to temporal_patch_size frames
-    c = x.shape[0]
-    gt, gh, gw = frames.shape[0] // tps, rh // patch, rw // patch
-    p = frames.reshape(gt, tps, c, gh // merge, merge, patch, gw // merge, merge, patch)
-    p = p.transpose(0, 3, 6, 4, 7, 2, 1, 5, 8).reshape(gt * gh * gw, c * tps * patch * patch)
-    return np.ascontiguousarray(p, dtype=np.float32), (gt, gh, gw)
+    pv, grid, _ = _processor_ref.preprocess(img, _processor_ref.config_from_dict(pp))
+    return pv, grid
 
 
 # ---------------------------------------------------------------------------------------------------------
