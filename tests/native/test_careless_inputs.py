@@ -16,7 +16,7 @@ import tempfile
 import numpy as np
 
 import coco_ref as ref
-from testlib import case, finish, read_jsonl, write_png
+from testlib import case, finish, read_jsonl, write_png, write_png_rgb
 
 AFF = os.path.join(sys.argv[1], "affordance")
 tmp = tempfile.mkdtemp(prefix="aff-careless-")
@@ -34,21 +34,6 @@ def run(*args, check=None, limit_data=None):
     if check is not None:
         assert p.returncode == check, f"exit {p.returncode} (wanted {check}) for {args}\nstdout: {p.stdout}\nstderr: {p.stderr}"
     return p
-
-
-def write_png_rgb(path, a):
-    import struct
-    import zlib
-    a = np.asarray(a, np.uint8)
-    h, w, _ = a.shape
-    raw = b"".join(b"\x00" + a[y].tobytes() for y in range(h))
-
-    def chunk(t, d):
-        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
-
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-                + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
 
 
 def write_jsonl(path, rows):

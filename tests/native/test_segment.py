@@ -22,6 +22,7 @@ import zlib
 import numpy as np
 
 import coco_ref as ref
+from testlib import read_jsonl, write_png_rgb
 
 AFF = os.path.join(sys.argv[1], "affordance")
 SRC = sys.argv[2]
@@ -55,24 +56,7 @@ def run(*args, check=None):
     return p
 
 
-def read_jsonl(path):
-    return [json.loads(l) for l in open(path) if l.strip()]
-
-
-# --- PNG, written from the PNG spec (RFC 2083): enough for 8-bit grey and RGB files ---------------
-
-def write_png_rgb(path, a):
-    a = np.asarray(a, np.uint8)
-    h, w, _ = a.shape
-    raw = b"".join(b"\x00" + a[y].tobytes() for y in range(h))
-
-    def chunk(t, d):
-        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
-
-    with open(path, "wb") as f:
-        f.write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
-                + chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
-
+# --- PNG: written by testlib.write_png_rgb (from the PNG spec, RFC 2083); read back here ---------------
 
 def png_size(path):
     with open(path, "rb") as f:
